@@ -6,9 +6,16 @@ import dataclasses
 
 import pytest
 
-from armimpedance.config import MEASURE_SECTIONS, PLANT_SECTIONS, Config, load_config
+from armimpedance.config import (
+    MEASURE_SECTIONS,
+    PLANT_SECTIONS,
+    Config,
+    config_to_toml,
+    load_config,
+)
 from armimpedance.errors import ConfigError
 from armimpedance.measurement import MeasureConfig
+from armimpedance.model.calibration import GENERIC, MYOARM
 from armimpedance.model.params import PlantConfig
 
 #: The sections whose dataclass is not the section's name in CamelCase, and why.
@@ -67,9 +74,37 @@ def test_a_key_is_read_where_its_name_says() -> None:
 
 
 def test_the_default_config_is_the_default_measurement() -> None:
+    """Everything but the keys MyoArm calibrates (model/calibration.py) is MeasureConfig's."""
     cfg = Config().measure_config()
-    assert cfg.plant == PlantConfig() and cfg.hold == MeasureConfig().hold
-    assert cfg.protocol == MeasureConfig().protocol and cfg.cylinder == MeasureConfig().cylinder
+    base = MeasureConfig()
+    assert cfg.plant == dataclasses.replace(
+        PlantConfig(), arm=dataclasses.replace(base.plant.arm, joint_damping=MYOARM.joint_damping)
+    )
+    assert cfg.hold == dataclasses.replace(base.hold, activation_floor=MYOARM.activation_floor)
+    assert (cfg.muscle_stiffness.model, cfg.muscle_stiffness.gamma) == (
+        MYOARM.muscle_stiffness,
+        MYOARM.gamma,
+    )
+    assert cfg.protocol == base.protocol and cfg.cylinder == base.cylinder
+
+
+def test_keys_a_config_sets_stand_over_the_calibration() -> None:
+    cfg = load_config(overrides={"hold.activation_floor": 0.02, "muscle_stiffness.model": "hill"})
+    assert (cfg.hold.activation_floor, cfg.muscle_stiffness.model) == (0.02, "hill")
+    assert cfg.arm.joint_damping == MYOARM.joint_damping  # the unset one is still calibrated
+
+
+def test_an_arm_nobody_calibrated_gets_the_generic_defaults() -> None:
+    for engine in ({"model": "small_arm"}, {"name": "opensim", "model": "small_arm"}):
+        cfg = Config.model_validate({"engine": engine})
+        assert cfg.muscle_stiffness.model == GENERIC.muscle_stiffness == "hill"
+        assert (cfg.hold.activation_floor, cfg.arm.joint_damping) == (0.02, 1.0)
+
+
+def test_the_stored_config_names_the_calibrated_values() -> None:
+    """A run's stored config reads back to the same values on any later default."""
+    text = config_to_toml(load_config())
+    assert 'model = "srs_series"' in text and "joint_damping = 0.15" in text
 
 
 @pytest.mark.parametrize("dt", [1e-9, 0.0002, 0.0011, 0.002])

@@ -66,6 +66,7 @@ from armimpedance.hold.muscle_stiffness import MuscleStiffness
 from armimpedance.identify.regressors import min_samples, window_samples
 from armimpedance.input_files import read_input_file
 from armimpedance.measurement import Cylinder, Holding, Identification, MeasureConfig
+from armimpedance.model.calibration import calibration_for
 from armimpedance.model.params import (
     HANDLE_MASS_FREE_STEP,
     MIN_HANDLE_MASS,
@@ -120,6 +121,31 @@ class Config(_Section):
     run: RunSection = Field(default_factory=RunSection)
     human: HumanSection = Field(default_factory=HumanSection)
     sweep: SweepSection = Field(default_factory=SweepSection)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _calibrated_defaults(cls, data: Any) -> Any:
+        """Keys the arm model calibrates (:mod:`armimpedance.model.calibration`) take the
+        model's values where the configuration leaves them unset; set ones stand."""
+        if not isinstance(data, dict):
+            return data
+        engine = data.get("engine", {})
+        if isinstance(engine, EngineSection):
+            name, model = engine.name, engine.model
+        elif isinstance(engine, dict):
+            default = EngineSection()
+            name, model = engine.get("name", default.name), engine.get("model", default.model)
+        else:
+            return data  # not a section: validation names it
+        out = dict(data)
+        for (section, key), value in calibration_for(str(name), str(model)).keys().items():
+            sec = out.get(section, {})
+            if isinstance(sec, BaseModel):
+                if key not in sec.model_fields_set:
+                    out[section] = sec.model_copy(update={key: value})
+            elif isinstance(sec, dict) and key not in sec:
+                out[section] = {**sec, key: value}
+        return out
 
     @model_validator(mode="after")
     def _stable_step(self) -> Config:

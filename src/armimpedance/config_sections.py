@@ -26,6 +26,7 @@ from armimpedance.hold.muscle_stiffness import (
     DEFAULT_TENDON_STRAIN,
 )
 from armimpedance.identify.fit import DEFAULT_POLYORDER, DEFAULT_WINDOW
+from armimpedance.model.calibration import GENERIC
 from armimpedance.model.params import TIMESTEP_RANGE, G
 
 #: Hand targets farther than this from the shoulder (m, in x or y) are a unit mistake (cm, mm),
@@ -224,7 +225,7 @@ class ArmSection(_Section):
         description="keep MyoArm's idle hand muscles (same numbers, ≈40 % slower)",
     )
     joint_damping: float = Field(
-        1.0,
+        GENERIC.joint_damping,
         ge=0,
         le=10,
         description="factor on the arm joints' own damping, 1 = model's, 0 = none (MuJoCo), 1",
@@ -233,7 +234,10 @@ class ArmSection(_Section):
 
 class HoldSection(_Section):
     activation_floor: float = Field(
-        0.02, ge=0, lt=1, description="minimum activation of every arm muscle (co-contraction), 1"
+        GENERIC.activation_floor,
+        ge=0,
+        lt=1,
+        description="minimum activation of every arm muscle (co-contraction), 1",
     )
     co_contraction: float = Field(
         0.0,

@@ -158,10 +158,16 @@ class _NoCapabilities:
     ],
 )
 def test_options_an_engine_cannot_honour_are_refused_naming_both(sweep, message) -> None:
-    cfg = _cfg(**sweep)
+    def hill(**sweep: object) -> Config:  # MyoArm's calibrated springs need editing too
+        return load_config(
+            overrides={"muscle_stiffness.model": "hill"}
+            | {f"sweep.{k}": v for k, v in sweep.items()}
+        )
+
+    cfg = hill(**sweep)
     with pytest.raises(ConfigError, match=message):
         refuse_missing(_NoCapabilities, requirements(cfg, sweep_conditions(cfg)))
-    plain = _cfg()
+    plain = hill()
     refuse_missing(
         _NoCapabilities, requirements(plain, sweep_conditions(plain))
     )  # healthy: any engine

@@ -27,19 +27,24 @@ from typing import Literal, Protocol
 import numpy as np
 
 from armimpedance.errors import ConfigError, ModelError
+from armimpedance.model.calibration import GENERIC
 from armimpedance.model.engine import MuscleEditing
 
 #: The models ``[muscle_stiffness] model`` may name.
 MODELS = ("hill", "srs_series", "srs_parallel")
-#: The model used when the config names none: the pure Hill model, until a comparison with
-#: human data chooses (issue 11); changing it is this one line.
+#: The model of an arm nobody calibrated: the engine's Hill muscle alone. A calibrated arm
+#: (MyoArm) has its own default, :mod:`armimpedance.model.calibration`.
 DEFAULT_MODEL: Literal["hill", "srs_series", "srs_parallel"] = "hill"
+assert GENERIC.muscle_stiffness == DEFAULT_MODEL
 #: γ, dimensionless: Cui et al. 2008 (J Biomech 41:1945), read only second hand (grade N,
 #: docs/muscle_stiffness.md): "Normalized active short-range stiffness gain k_srs (Cui et al.
 #: 2008 default: 23.4)" in a public OpenSim plugin header (Millard12EqMuscleWithAfferents)
 #: whose repository the copy read does not name; "uniform γ = 23.4 (±2.4, jackknife)" in an
 #: unnamed public literature review (the PPR-1 note of armimpedance.human.data, §2.2).
-DEFAULT_GAMMA = 23.4
+DEFAULT_GAMMA = GENERIC.gamma
+#: γ's source range, the jackknife spread quoted with it (23.4 ± 2.4; the same grade N note):
+#: the calibration (issue 20) chooses within it.
+GAMMA_RANGE = (21.0, 25.8)
 #: ε0, tendon strain at maximal isometric force: OpenSim 4.6's ``TendonForceLengthCurve``
 #: default ``getStrainAtOneNormForce()`` = 0.049 (read from the installed opensim; Millard
 #: et al. 2013's curve, the paper not read).

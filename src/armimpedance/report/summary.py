@@ -126,6 +126,10 @@ def floor_phrase(ds: xr.Dataset) -> str:
         floors = {value}
     if not floors:
         return "held by static optimisation of the muscle activations"
+    if floors == {0.0}:
+        return "held by the muscles with the least activation that balances the arm" + (
+            _held_options(ds)
+        )
     shown = ", ".join(f"{100 * f:g} %" for f in sorted(floors))
     return f"held by the muscles, every arm muscle at least {shown} active" + _held_options(ds)
 
