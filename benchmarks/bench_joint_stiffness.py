@@ -54,6 +54,8 @@ from armimpedance.sweep import seed_postures
 MODELS = ("hill", "srs_series")
 FLOOR = 0.02
 CO_CONTRACTION = 0.1  # the issue's co-contraction case, at s45e90 only (and floor 0)
+#: item 1 was measured on the defaults before item 2's calibration; pinned so it stays that study
+PINNED = {"muscle_stiffness.gamma": 23.4, "arm.joint_damping": 1.0}
 CAUSES = ("active", "passive", "spring", "geometry")
 CAUSE_LABEL = {
     "active": "active F–L",
@@ -105,7 +107,7 @@ def study(
     co_contraction: float = 0.0,
     floor: float = FLOOR,
 ) -> Study:
-    mcfg = load_config(overrides={"muscle_stiffness.model": model}).measure_config()
+    mcfg = load_config(overrides={"muscle_stiffness.model": model} | PINNED).measure_config()
     u = p.coordinates
     hold = holding_activations(engine, p, floor=floor, co_contraction=co_contraction)
     try:
@@ -488,7 +490,7 @@ def main() -> int:
         print(f"bench_joint_stiffness: {exc}", file=sys.stderr)
         return 2
     print(f"bench_joint_stiffness, {datetime.now(UTC).isoformat(timespec='seconds')}\n")
-    engine = build_engine(load_config().measure_config().plant)
+    engine = build_engine(load_config(overrides=PINNED).measure_config().plant)
     assert isinstance(engine, MuJoCoPlant)  # the default engine: the study is on MyoArm
     global NAMES, COORDS
     NAMES, COORDS = engine.muscle_names, engine.coordinate_names

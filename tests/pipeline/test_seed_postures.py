@@ -2,10 +2,10 @@
 
 One run of the 18 seed postures (``seed_run``, tests/pipeline/conftest.py) checks the table of
 docs/seed-results.md to the digits it prints, read from the document itself, and the claims
-written under it: K within 0.5 % of K_ref at every posture, B within 3 % and M within 5 %
-except at the near-singular (0.48, 0.33), 17 postures "ok" and (0.23, 0.43) flagged for an
-indefinite K_ref (eigenvalues −7.1 and 54.6 N/m), the handle reaching 1.86–1.90 mm, and the
-seed findings' verdicts and medians.
+written under it: K within 0.5 % of K_ref at every posture, B within 3 % except near full
+extension (x07–x09) and M within 5 % except at the near-singular (0.48, 0.33), all 18 postures
+"ok" and (0.23, 0.43) no longer indefinite (eigenvalues 143.3 and 1172.4 N/m), the handle
+reaching 1.72–1.88 mm, and the seed findings' verdicts and medians.
 """
 
 from __future__ import annotations
@@ -77,77 +77,89 @@ def test_the_documented_table_is_what_the_run_gives(by_label) -> None:
 
 
 def test_the_forearm_brace_reference_at_a_posterior_posture(by_label) -> None:
-    """docs/model.md, "Forearm brace": with the default 20 N·m/rad, K_ref,xx = 114.2 N/m at
-    (0.23, 0.18), and the fit's K / B / M errors 0.03 / 2.9 / 2.2 % there (0.03 / 1.3 / 2.2 %
-    at (0.23, 0.33))."""
+    """With the default 20 N·m/rad forearm brace, K_ref,xx = 292.4 N/m at (0.23, 0.18) (114.2
+    on the Hill arm, docs/model.md), and the fit's K / B / M errors 0.02 / 2.5 / 2.7 % there
+    (0.01 / 0.6 / 2.2 % at (0.23, 0.33))."""
     y02, x05 = by_label["y02"], by_label["x05"]
-    _assert_printed(y02.reference.K[0, 0], "114.2", "K_ref,xx at (0.23, 0.18)")
-    for meas, printed in ((y02, ("0.03", "2.9", "2.2")), (x05, ("0.03", "1.3", "2.2"))):
+    _assert_printed(y02.reference.K[0, 0], "292.4", "K_ref,xx at (0.23, 0.18)")
+    for meas, printed in ((y02, ("0.02", "2.5", "2.7")), (x05, ("0.01", "0.6", "2.2"))):
         err = meas.relative_errors()
         for name, text in zip("KBM", printed, strict=True):
             _assert_printed(100 * err[name], text, f"{meas.target} error {name} (%)")
 
 
+NEAR_EXTENSION = ("x07", "x08", "x09")
+
+
 def test_k_within_half_a_percent_at_every_seed_posture(by_label) -> None:
     """ "the estimator recovers the model's stiffness to < 0.5 % at every posture"; measured
-    2026-12-15: worst 0.37 % at (0.48, 0.33), ≤ 0.086 % at every other (limit 0.12 %)."""
+    2026-12-19: worst 0.2 % at (0.48, 0.33), ≤ 0.05 % at every other."""
     err = {label: m.relative_errors() for label, m in by_label.items()}
     assert max(e["K"] for e in err.values()) < 0.005
-    assert max(e["K"] for k, e in err.items() if k != NEAR_SINGULAR) < 0.0012
-    # "viscosity to < 3 % and inertia to < 5 % except at the near-singular (0.48, 0.33)"
-    others = [e for k, e in err.items() if k != NEAR_SINGULAR]
-    assert max(e["B"] for e in others) < 0.03 and max(e["M"] for e in others) < 0.05
-    assert err[NEAR_SINGULAR]["B"] > 0.03 and err[NEAR_SINGULAR]["M"] > 0.05
+    assert max(e["K"] for k, e in err.items() if k != NEAR_SINGULAR) < 0.0005
+    # "viscosity within 3 % except near full extension (x07–x09: 3.5, 7.5, 5.4 %), and inertia
+    # within 5 % except at the near-singular (0.48, 0.33), where M is 28.7 % off"
+    others = [e for k, e in err.items() if k != NEAR_SINGULAR and k not in NEAR_EXTENSION]
+    assert max(e["B"] for e in others) < 0.03
+    assert all(0.03 < err[k]["B"] < 0.08 for k in NEAR_EXTENSION)
+    assert max(e["M"] for k, e in err.items() if k != NEAR_SINGULAR) < 0.05
+    _assert_printed(100 * err[NEAR_SINGULAR]["M"], "28.7", "M error at (0.48, 0.33) (%)")
 
 
-def test_quality_column_flags_only_the_indefinite_reference(dataset, by_label) -> None:
+def test_quality_column_flags_no_posture(dataset, by_label) -> None:
+    """All 18 "ok"; y07's K_ref, indefinite on the Hill arm, is positive definite."""
     quality = dict(zip(dataset["condition"].values, dataset["quality"].values, strict=True))
-    assert [k for k, q in quality.items() if q != "ok"] == [INDEFINITE]
-    assert quality[INDEFINITE] == "K_ref not positive definite (statically unstable direction)"
+    assert [k for k, q in quality.items() if q != "ok"] == []
     k = by_label[INDEFINITE].reference.K
-    np.testing.assert_allclose(np.linalg.eigvalsh((k + k.T) / 2), [-7.1, 54.6], atol=0.05)
-    # "the handle reaching 1.86–1.90 mm of the 2 mm command at all 18"
+    np.testing.assert_allclose(np.linalg.eigvalsh((k + k.T) / 2), [143.3, 1172.4], atol=0.05)
+    # "the handle reaches 1.72–1.88 mm of the 2 mm command"
     reached = np.array([max_displacement(m) for m in by_label.values()])
-    assert reached.min() >= 1.855e-3 and reached.max() < 1.905e-3
+    assert reached.min() >= 1.715e-3 and reached.max() < 1.885e-3
 
 
 def test_seed_findings_verdicts_and_medians(dataset) -> None:
-    """Inertia along the forearm (median 2.5° — the document said 1.5° until issue 16, 2.4°
-    until issue 21's formulation; the reference Λ's is 1.7°) and K, B eccentricity rising along
-    the x line: consistent; K towards the shoulder (median ≈ 37°, measured 36.9°): not
-    consistent on this model."""
+    """Inertia along the forearm (median 2.5°) and K, B eccentricity rising along both lines
+    and towards the shoulder (median over all postures 10.7°): consistent; the inertia 1.14×
+    the cylinder arm's: not consistent."""
     results = {f.key: f for f in fnd.check_findings(dataset)}
-    for key in ("M_along_forearm", "K_shape_vs_x", "B_shape_vs_x"):
+    for key in (
+        "M_along_forearm",
+        "K_shape_vs_x",
+        "K_shape_vs_y",
+        "B_shape_vs_x",
+        "B_shape_vs_y",
+        "K_towards_shoulder",
+    ):
         assert results[key].verdict == fnd.CONSISTENT, key
-    assert results["K_towards_shoulder"].verdict == fnd.NOT_CONSISTENT
+    assert results["M_vs_cylinder"].verdict == fnd.NOT_CONSISTENT
     forearm = np.median(list(results["M_along_forearm"].per_condition.values()))
     shoulder = np.median(list(results["K_towards_shoulder"].per_condition.values()))
     _assert_printed(forearm, "2.5", "median M angle to the forearm (°)")
-    assert 36.5 <= shoulder < 37.5, shoulder
+    _assert_printed(shoulder, "10.7", "median K angle to the shoulder (°)")
 
 
 def test_the_documented_human_comparison_of_the_default(dataset) -> None:
-    """README "What to expect" and docs/validation.md (default, fitted matrices): joint K 1.37×
-    Franklin & Milner, held-out median joint-K size ratio 0.73 (the classic model's entry alone:
-    0.825 until issue 20 left the code-comment entry out of verdicts), joint B 3.85× (Tsuji) and
-    3.08× (Gomi & Osu), no held-out entry inside its spread; mean K major-axis angle to the
-    shoulder at the medial/posterior postures 41.6°; one indefinite K_ref. Printed digits,
-    measured 2026-12-19 by `benchmarks/bench_validation.py` on a run of the default."""
+    """README "What to expect" and docs/validation.md (default, fitted matrices): joint K 4.04×
+    Franklin & Milner, held-out median joint-K size ratio 2.30, joint B 0.96× (Tsuji) and
+    0.77× (Gomi & Osu), all three held-out entries with a spread inside it; mean K major-axis
+    angle to the shoulder at the medial/posterior postures 24.6°; no indefinite K_ref. Printed
+    digits, measured 2026-12-19 by `benchmarks/bench_validation.py` on a run of the default
+    (issue 20's calibration; the Hill arm before: 1.37, 0.73, 3.85, 3.08, 0 of 3, 41.6°, 1)."""
     from armimpedance.human import compare, summarise
 
     c = compare(dataset)
     size = dict(zip(c["entry"].values, c["human_size_ratio_median"].values, strict=True))
-    _assert_printed(size["franklin_milner_2003_joint_K"], "1.37", "Franklin & Milner size")
-    _assert_printed(size["tsuji_1995_joint_B"], "3.85", "Tsuji B size")
-    _assert_printed(size["gomi_osu_1998_joint_B"], "3.08", "Gomi & Osu B size")
+    _assert_printed(size["franklin_milner_2003_joint_K"], "4.04", "Franklin & Milner size")
+    _assert_printed(size["tsuji_1995_joint_B"], "0.96", "Tsuji B size")
+    _assert_printed(size["gomi_osu_1998_joint_B"], "0.77", "Gomi & Osu B size")
     held = summarise(c, "held_out")
-    _assert_printed(held.size_ratio_joint_K, "0.73", "held-out joint-K size ratio")
+    _assert_printed(held.size_ratio_joint_K, "2.30", "held-out joint-K size ratio")
     assert held.size_basis == (("shadmehr_mussa_ivaldi_1994_joint_K", "M"),)
     assert held.left_out == (("gomi_osu_1998_elbow_K", "C"),)
-    assert held.inside_fraction == 0.0 and held.n_with_spread == 3
+    assert held.inside_fraction == 1.0 and held.n_with_spread == 3
     k = dataset["K"].transpose("condition", "row", "col").values
     hand = np.column_stack([dataset["hand_x"].values, dataset["hand_y"].values])
     angle = np.nanmean(fnd.angle_to_shoulder_deg(k, hand)[fnd.medial_or_posterior(dataset)])
-    _assert_printed(angle, "41.6", "mean K angle to the shoulder, medial/posterior (°)")
+    _assert_printed(angle, "24.6", "mean K angle to the shoulder, medial/posterior (°)")
     kref = dataset["Kref"].transpose("condition", "row", "col").values
-    assert fnd.not_positive_definite(kref).sum() == 1
+    assert fnd.not_positive_definite(kref).sum() == 0
