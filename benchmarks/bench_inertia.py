@@ -18,7 +18,10 @@ the activations or the muscle-stiffness model):
   coincide), and MoBL-ARMS itself on the OpenSim engine, if a file is given: ``--model PATH`` or
   ``ARMIMPEDANCE_MOBL_ARMS`` (not shipped: docs/validation.md says where it comes from).
 
-    python benchmarks/bench_inertia.py [--model MOBL_ARMS.osim] [--quick]   # --quick: 3 postures
+    python benchmarks/bench_inertia.py [--model MOBL_ARMS.osim] [--run RESULTS_DIR] [--quick]
+
+(``--quick``: three postures; ``--run``: an ``armimpedance run`` of the seed postures, whose
+fitted M is set beside Λ free and locked.)
 
 Prints markdown tables (docs/validation.md quotes them with the date of the run).
 """
@@ -39,7 +42,7 @@ import numpy as np
 from scipy.linalg import null_space
 
 from armimpedance.config import load_config
-from armimpedance.errors import ModelError
+from armimpedance.errors import ModelError, StoreError
 from armimpedance.identify import two_link_endpoint_inertia
 from armimpedance.identify.two_link import two_link_ik, two_link_jacobian, two_link_mass_matrix
 from armimpedance.model.engine import Linearisation, SegmentProperties
@@ -51,6 +54,8 @@ from armimpedance.model.reference import endpoint_reference
 from armimpedance.model.registry import build_engine
 from armimpedance.posture import solve_posture
 from armimpedance.report.findings import ellipse_size, shape_ratio
+from armimpedance.report.schema import COL, CONDITION, ROW
+from armimpedance.report.store import read_results
 from armimpedance.sweep import seed_postures
 
 #: the four solved coordinates; the three after them are braced
@@ -387,11 +392,13 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--model", help="MoBL-ARMS .osim (default: $ARMIMPEDANCE_MOBL_ARMS)")
     ap.add_argument("--quick", action="store_true", help="three seed postures")
+    ap.add_argument("--run", help="a results directory of the seed postures: its fitted M too")
     args = ap.parse_args()
     path = args.model or os.environ.get("ARMIMPEDANCE_MOBL_ARMS")
     try:
         file = check_osim_file(path) if path else None
-    except ModelError as exc:
+        fitted = fitted_inertia(args.run) if args.run else {}
+    except (ModelError, StoreError, FileNotFoundError) as exc:
         print(f"bench_inertia: {exc}", file=sys.stderr)
         return 2
     print(f"bench_inertia, {datetime.now(UTC).isoformat(timespec='seconds')}\n")
@@ -426,6 +433,8 @@ def main() -> int:
                 cylinder(p.hand[:2], oseg, *radii)["total"],
             )
     ratios(results, mobl_rows)
+    if fitted:
+        against_fit(results, fitted)
     one_at_a_time(results)
     central = next((r for r in results if r.label == CENTRAL), results[0])
     shares(central)
@@ -433,6 +442,32 @@ def main() -> int:
     if osim is not None:
         print(f"MoBL-ARMS on the OpenSim engine: {osim[0].segment_properties()}\n")
     return 0
+
+
+def fitted_inertia(run: str) -> dict[str, np.ndarray]:
+    """Condition label → fitted M (kg) of a results directory."""
+    ds = read_results(run)
+    m = ds["M"].transpose(CONDITION, ROW, COL).values
+    return {str(c): m[i] for i, c in enumerate(ds[CONDITION].values)}
+
+
+def against_fit(results: list[AtPosture], fitted: dict[str, np.ndarray]) -> None:
+    print("## The fitted M against Λ free and locked (size ratio; the run given)\n")
+    print("| posture | fitted / free | fitted / locked | fitted / cylinder |")
+    print("|---|---|---|---|")
+    cols: list[list[float]] = [[], [], []]
+    for r in results:
+        if r.label not in fitted:
+            continue
+        f = fitted[r.label]
+        vals = [size(f) / size(r.free["MyoArm"]), size(f) / size(r.locked["MyoArm"])]
+        vals.append(size(f) / size(r.cyl["MyoArm"]["total"]))
+        for c, v in zip(cols, vals, strict=True):
+            c.append(v)
+        print(f"| {r.label} | " + " | ".join(f"{v:.3f}" for v in vals) + " |")
+    if cols[0]:
+        print("| **median** | " + " | ".join(f"**{np.median(c):.3f}**" for c in cols) + " |")
+    print()
 
 
 def sets_for_table(sets: dict[str, dict[str, Inertial]]) -> dict[str, dict[str, Inertial]]:

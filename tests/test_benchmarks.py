@@ -30,6 +30,7 @@ QUICK = {
     "bench_engines.py": ["--quick"],
     "bench_hand_force.py": ["--quick"],
     "bench_identify.py": ["--quick"],
+    "bench_inertia.py": ["--quick"],  # no MoBL-ARMS file needed: its columns are left out
     # its figure goes to the temporary directory, not the checkout's results/
     "bench_joint_stiffness.py": [
         "--quick",
@@ -43,6 +44,7 @@ QUICK = {
     "bench_posture.py": ["--quick"],
     "bench_protocol.py": ["--quick"],
     "bench_store.py": ["20"],  # the sizes to record
+    "bench_srs_mechanism.py": ["--quick"],  # without a MoBL-ARMS file: (a) is skipped
     "bench_sweep.py": ["--quick"],
     "bench_validation.py": ["--quick"],
 }
