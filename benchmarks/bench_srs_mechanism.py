@@ -197,6 +197,18 @@ def summary(results: dict[str, dict[str, Case]], human: tuple[float, float]) -> 
         seed_cells = cells([c[name].r for c in seeds]) if seeds else "– | – | –"
         print(f"| {name} | {cells([results['s45e90'][name].r])} | {seed_cells} |")
     print()
+    held, per = [], []
+    for c in (v[CASES[1]] for v in seeds):
+        tau = np.abs((c.active_force[:, None] * c.planar_arms).sum(axis=0))
+        held.append(tau)
+        per.append(c.spring_share[:, [0, 1], [0, 1]].sum(axis=0) / tau)
+    if seeds:
+        h, q = np.median(held, axis=0), np.median(per, axis=0)
+        print(
+            f"Seed postures, median: the calibration hold's active torque (balancing the passive "
+            f"forces) |τ_s| {h[0]:.2f}, |τ_e| {h[1]:.2f} N·m; the springs' R per N·m held "
+            f"R_ss/τ_s {q[0]:.1f}, R_ee/τ_e {q[1]:.1f} N·m/rad per N·m.\n"
+        )
 
 
 def per_muscle(
@@ -240,24 +252,34 @@ def per_muscle(
 
 
 def balance(names: tuple[str, ...], c: Case, n: int = 8) -> None:
-    """Who pulls passively at s45e90 and who holds against it (planar joint torques)."""
+    """Who pulls passively at s45e90, who holds against it (planar joint torques), and the
+    springs' stiffness per unit of the torque held, beside Franklin & Milner's slopes."""
     tau_p = -c.passive_force[:, None] * c.planar_arms  # N·m, + flexes / moves anteriorly
     tau_a = -c.active_force[:, None] * c.planar_arms
+    srs = c.spring_share[:, [0, 1], [0, 1]]  # (n_muscle, 2): R_ss, R_ee shares
+    slopes = next(e for e in ENTRIES if e.key == HUMAN).torque_slope
+    held = np.abs(tau_a.sum(axis=0))
     print("## The hold at s45e90: passive forces and the activity that balances them\n")
     print(
         f"Planar joint torques (N·m, shoulder / elbow; positive turns the joint "
         f"counter-clockwise, i.e. flexes the elbow). Σ passive: {tau_p[:, 0].sum():.2f} / "
-        f"{tau_p[:, 1].sum():.2f}; Σ active: {tau_a[:, 0].sum():.2f} / {tau_a[:, 1].sum():.2f}."
-        "\n"
+        f"{tau_p[:, 1].sum():.2f}; Σ active: {tau_a[:, 0].sum():.2f} / {tau_a[:, 1].sum():.2f}. "
+        f"The springs' R per N·m held: Σ SRS R_ss / |Σ τ_s| = {srs[:, 0].sum() / held[0]:.1f}, "
+        f"Σ SRS R_ee / |Σ τ_e| = {srs[:, 1].sum() / held[1]:.1f} N·m/rad per N·m (Franklin & "
+        f"Milner's slopes ∂R_ss/∂τ_s {slopes[0][0]}, ∂R_ee/∂τ_e {slopes[1][1]}).\n"
     )
-    print("| largest passive | F_p N | τ_s | τ_e | largest active | F_a N | τ_s | τ_e |")
-    print("|---" * 8 + "|")
+    print(
+        "| largest passive | F_p N | τ_s | τ_e | largest active | F_a N | τ_s | τ_e | "
+        "SRS R_ss | SRS R_ee |"
+    )
+    print("|---" * 10 + "|")
     top_p = np.argsort(-c.passive_force)[:n]
     top_a = np.argsort(-c.active_force)[:n]
     for i, j in zip(top_p, top_a, strict=True):
         print(
             f"| {names[i]} | {c.passive_force[i]:.0f} | {tau_p[i, 0]:.2f} | {tau_p[i, 1]:.2f} | "
-            f"{names[j]} | {c.active_force[j]:.0f} | {tau_a[j, 0]:.2f} | {tau_a[j, 1]:.2f} |"
+            f"{names[j]} | {c.active_force[j]:.0f} | {tau_a[j, 0]:.2f} | {tau_a[j, 1]:.2f} | "
+            f"{srs[j, 0]:.2f} | {srs[j, 1]:.2f} |"
         )
     print()
 
