@@ -1,0 +1,102 @@
+"""docs/validation.md's "Why the inertia is larger than the cylinder arm's", from the study.
+
+Runs ``benchmarks/bench_inertia.py``'s analysis at x05 (0.23, 0.33) m (the model's
+linearisation, no trial simulated) and checks the numbers the section quotes to the digits
+printed there (measured 2026-12-19 by ``python benchmarks/bench_inertia.py``). The MoBL-ARMS
+rows need the file (``ARMIMPEDANCE_MOBL_ARMS``) and are skipped without it.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from armimpedance.config import load_config
+from armimpedance.model.reference import endpoint_reference
+from armimpedance.model.registry import build_engine
+from armimpedance.posture import solve_posture
+
+pytestmark = pytest.mark.slow
+
+STUDY = Path(__file__).parents[2] / "benchmarks" / "bench_inertia.py"
+MOBL = os.environ.get("ARMIMPEDANCE_MOBL_ARMS")
+
+
+def _printed(value: float, printed: str) -> bool:
+    digits = len(printed.split(".")[1])
+    return abs(value - float(printed)) <= 0.5 * 10.0**-digits + 1e-12
+
+
+@pytest.fixture(scope="module")
+def bench():  # type: ignore[no-untyped-def]
+    spec = importlib.util.spec_from_file_location("bench_inertia", STUDY)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up there
+    spec.loader.exec_module(module)
+    cfg = load_config().measure_config()
+    engine = build_engine(cfg.plant)
+    posture = solve_posture(engine, 0.23, 0.33)
+    radii = (cfg.cylinder.upper_radius, cfg.cylinder.forearm_radius)
+    return module, engine, posture, radii, cfg.plant.arm.phantom_inertia
+
+
+def _at(bench, mobl=None):  # type: ignore[no-untyped-def]
+    module, engine, p, radii, phantom = bench
+    sets = module.variants(engine.model, module.myoarm_inertials(engine.model), mobl, phantom)
+    seg = engine.segment_properties()
+    return module.at_posture(engine, "x05", p.coordinates, p.hand[:2], sets, seg, radii)
+
+
+def test_the_bodies_rebuild_the_inertia_and_the_shares_sum(bench) -> None:  # type: ignore[no-untyped-def]
+    r = _at(bench)
+    assert r.check < 1e-12
+    np.testing.assert_allclose(sum(r.shares.values()), r.locked["MyoArm"], atol=1e-12)
+
+
+def test_the_documented_sizes_and_shares(bench) -> None:  # type: ignore[no-untyped-def]
+    module, *_ = bench
+    r = _at(bench)
+    cyl = r.cyl["MyoArm"]["total"]
+    assert _printed(module.size(r.free["MyoArm"]) / module.size(cyl), "1.054")
+    assert _printed(module.size(r.locked["MyoArm"]) / module.size(cyl), "1.143")
+    spinless = r.locked["MyoArm, hand bones' own inertia 0"]
+    assert _printed(module.size(spinless) / module.size(cyl), "1.104")
+    for (i, j), printed in {(0, 0): "0.746", (0, 1): "-0.274", (1, 1): "2.373"}.items():
+        assert _printed(r.locked["MyoArm"][i, j], printed)
+    for (i, j), printed in {(0, 0): "0.659", (0, 1): "-0.329", (1, 1): "2.411"}.items():
+        assert _printed(cyl[i, j], printed)
+    fore = sum(r.shares[k] for k in ("ulna", "radius", "hand"))
+    assert _printed(fore[0, 0], "0.722")
+    assert _printed(r.cyl["MyoArm"]["forearm + hand"][0, 0], "0.634")
+
+
+def test_the_handle_mass_is_not_in_the_arms_inertia(bench) -> None:  # type: ignore[no-untyped-def]
+    """The sensed force is the hand's: Λ must not change with the manipulandum's handle mass."""
+    _, engine, p, _, _ = bench
+    a = np.zeros(len(engine.muscle_names))
+    heavy = build_engine(
+        load_config(overrides={"manipulandum.handle_mass": 1.0}).measure_config().plant
+    )
+    assert heavy.model.body("manip_link2").mass[0] > engine.model.body("manip_link2").mass[0]
+    np.testing.assert_allclose(
+        endpoint_reference(heavy.linearise(p.coordinates, a)).M,
+        endpoint_reference(engine.linearise(p.coordinates, a)).M,
+        rtol=0,
+        atol=1e-12,
+    )
+
+
+@pytest.mark.skipif(not MOBL, reason="no MoBL-ARMS file (ARMIMPEDANCE_MOBL_ARMS) given")
+def test_mobl_arms_inertial_parameters_on_myoarm(bench) -> None:  # type: ignore[no-untyped-def]
+    module, *_ = bench
+    r = _at(bench, module.mobl_inertials(Path(str(MOBL))))
+    name = "MoBL's inertial parameters on MyoArm"
+    c = module.size(r.cyl[name]["total"])
+    assert _printed(module.size(r.locked[name]) / c, "1.346")
+    assert _printed(module.size(r.free[name]) / c, "1.162")
