@@ -7,8 +7,9 @@ Everything here is the model's own linearisation (no trial is simulated; M does 
 the activations or the muscle-stiffness model):
 
 * Λ = (J N M⁻¹ Nᵀ Jᵀ)⁻¹ with every arm coordinate free (``endpoint_reference``, "free"), and
-  with the braced coordinates (pro/supination, wrist deviation and flexion) locked ("locked",
-  the braces' springs hold them at the perturbation's frequencies);
+  with the braced coordinates (pro/supination, wrist deviation and flexion) locked ("locked"),
+  and with the wrist alone locked (what the trials see: the wrist brace holds the hand at the
+  perturbation's frequencies, and ``--run``'s fitted M follows that Λ);
 * the joint-space inertia rebuilt body by body, Σ_b Tᵀ(m_b J_bᵀJ_b + J_ωᵀ I_b J_ω)T + armature
   + the elbow carriage, checked against the plant's own; with the braced coordinates locked
   Λ is linear in it, so each body's share of Λ is printed (the shares sum to Λ);
@@ -196,9 +197,20 @@ def locked_map(lin: Linearisation) -> np.ndarray:
     return n @ np.linalg.inv(lin.hand_jacobian[:, :SOLVED] @ n)
 
 
-def free_inertia(lin: Linearisation, mq: np.ndarray) -> np.ndarray:
-    """Λ with every coordinate free, for the joint-space inertia ``mq`` (kg)."""
-    return endpoint_reference(replace(lin, inertia=mq)).M
+def free_inertia(lin: Linearisation, mq: np.ndarray, n: int | None = None) -> np.ndarray:
+    """Λ (kg) for the joint-space inertia ``mq`` with the first ``n`` coordinates free and the
+    rest locked (default: every coordinate free)."""
+    k = slice(0, n)
+    return endpoint_reference(
+        replace(
+            lin,
+            stiffness=lin.stiffness[k, k],
+            damping=lin.damping[k, k],
+            inertia=mq[k, k],
+            hand_jacobian=lin.hand_jacobian[:, k],
+            support_jacobian=lin.support_jacobian[:, k],
+        )
+    ).M
 
 
 def cylinder(hand: np.ndarray, seg: SegmentProperties, r1: float, r2: float) -> dict:
@@ -314,6 +326,7 @@ class AtPosture:
     shares: dict[str, np.ndarray]  # group → its share of the locked Λ (MyoArm), kg
     cyl: dict[str, dict]  # cylinder arm per mass set
     check: float  # max |Σ_b M_b − M_u|, kg·m²
+    wrist_locked: np.ndarray  # MyoArm's Λ with the wrist locked, pro/supination free, kg
 
 
 def variants(
@@ -360,13 +373,15 @@ def at_posture(
     lin = eng.linearise(u, np.zeros(len(eng.muscle_names)))
     g = locked_map(lin)
     free, locked, cyl, shares = {}, {}, {}, {}
-    check = 0.0
+    check, wrist_only = 0.0, np.full((2, 2), np.nan)
     group = group_of(eng.model)
     for name, bodies in sets.items():
         parts = joint_inertia(eng, u, bodies)
         mq = sum(parts.values())
         free[name] = free_inertia(lin, mq)
         locked[name] = g.T @ mq[:SOLVED, :SOLVED] @ g
+        if name == "MyoArm":  # the wrist alone locked, pro/supination free
+            wrist_only = free_inertia(lin, mq, SOLVED + 1)
         mass = replace(seg, forearm_mass=forearm_mass(eng.model, bodies))
         cyl[name] = cylinder(hand, mass, *radii)
         if name == "MyoArm":
@@ -374,7 +389,7 @@ def at_posture(
             for part, mb in parts.items():
                 key = group(part) if part in bodies else part
                 shares[key] = shares.get(key, 0) + g.T @ mb[:SOLVED, :SOLVED] @ g
-    return AtPosture(label, free, locked, shares, cyl, check)
+    return AtPosture(label, free, locked, shares, cyl, check, wrist_only)
 
 
 def mobl_engine(path: Path) -> tuple[object, dict[str, tuple[np.ndarray, np.ndarray]]] | None:
@@ -453,15 +468,18 @@ def fitted_inertia(run: str) -> dict[str, np.ndarray]:
 
 def against_fit(results: list[AtPosture], fitted: dict[str, np.ndarray]) -> None:
     print("## The fitted M against Λ free and locked (size ratio; the run given)\n")
-    print("| posture | fitted / free | fitted / locked | fitted / cylinder |")
-    print("|---|---|---|---|")
-    cols: list[list[float]] = [[], [], []]
+    print(
+        "| posture | fitted / free | fitted / locked | fitted / wrist alone locked | "
+        "fitted / cylinder |"
+    )
+    print("|---|---|---|---|---|")
+    cols: list[list[float]] = [[], [], [], []]
     for r in results:
         if r.label not in fitted:
             continue
         f = fitted[r.label]
         vals = [size(f) / size(r.free["MyoArm"]), size(f) / size(r.locked["MyoArm"])]
-        vals.append(size(f) / size(r.cyl["MyoArm"]["total"]))
+        vals += [size(f) / size(r.wrist_locked), size(f) / size(r.cyl["MyoArm"]["total"])]
         for c, v in zip(cols, vals, strict=True):
             c.append(v)
         print(f"| {r.label} | " + " | ".join(f"{v:.3f}" for v in vals) + " |")
@@ -479,10 +497,11 @@ def ratios(results: list[AtPosture], mobl_rows: dict) -> None:
     print("## Size of Λ against the cylinder arm's (ellipse area ratio)\n")
     print(
         "free: every arm coordinate free (the report's reference Λ); locked: pro/supination "
-        "and wrist locked (what the trials see: the fitted M follows it, docs/validation.md). "
+        "and wrist locked; wrist alone locked: what the trials see (the fitted M follows it, "
+        "docs/validation.md). "
         "Each cylinder arm has the masses of its row's model.\n"
     )
-    head = ["posture", "MyoArm free", "MyoArm locked", "free/locked"]
+    head = ["posture", "MyoArm free", "MyoArm locked", "wrist alone locked", "free/locked"]
     theirs = "MoBL's inertial parameters on MyoArm"
     if theirs in results[0].free:
         head += ["MoBL params on MyoArm free", "locked"]
@@ -496,6 +515,7 @@ def ratios(results: list[AtPosture], mobl_rows: dict) -> None:
     for r in results:
         pairs = [(r.free["MyoArm"], r.cyl["MyoArm"]["total"])]
         pairs += [(r.locked["MyoArm"], r.cyl["MyoArm"]["total"])]
+        pairs += [(r.wrist_locked, r.cyl["MyoArm"]["total"])]
         pairs += [(r.free["MyoArm"], r.locked["MyoArm"])]
         if theirs in r.free:
             pairs += [(r.free[theirs], r.cyl[theirs]["total"])]

@@ -65,6 +65,7 @@ def test_the_documented_sizes_and_shares(bench) -> None:  # type: ignore[no-unty
     cyl = r.cyl["MyoArm"]["total"]
     assert _printed(module.size(r.free["MyoArm"]) / module.size(cyl), "1.054")
     assert _printed(module.size(r.locked["MyoArm"]) / module.size(cyl), "1.143")
+    assert _printed(module.size(r.wrist_locked) / module.size(cyl), "1.137")
     spinless = r.locked["MyoArm, hand bones' own inertia 0"]
     assert _printed(module.size(spinless) / module.size(cyl), "1.104")
     for (i, j), printed in {(0, 0): "0.746", (0, 1): "-0.274", (1, 1): "2.373"}.items():
