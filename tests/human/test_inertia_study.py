@@ -3,13 +3,13 @@
 Runs ``benchmarks/bench_inertia.py``'s analysis at x05 (0.23, 0.33) m (the model's
 linearisation, no trial simulated) and checks the numbers the section quotes to the digits
 printed there (measured 2026-12-19 by ``python benchmarks/bench_inertia.py``). The MoBL-ARMS
-rows need the file (``ARMIMPEDANCE_MOBL_ARMS``) and are skipped without it.
+rows need the file, which is not shipped, so they are the benchmark's (``--model FILE``), not
+a test that CI would always skip.
 """
 
 from __future__ import annotations
 
 import importlib.util
-import os
 import sys
 from pathlib import Path
 
@@ -24,7 +24,6 @@ from armimpedance.posture import solve_posture
 pytestmark = pytest.mark.slow
 
 STUDY = Path(__file__).parents[2] / "benchmarks" / "bench_inertia.py"
-MOBL = os.environ.get("ARMIMPEDANCE_MOBL_ARMS")
 
 
 def _printed(value: float, printed: str) -> bool:
@@ -91,13 +90,3 @@ def test_the_handle_mass_is_not_in_the_arms_inertia(bench) -> None:  # type: ign
         rtol=0,
         atol=1e-12,
     )
-
-
-@pytest.mark.skipif(not MOBL, reason="no MoBL-ARMS file (ARMIMPEDANCE_MOBL_ARMS) given")
-def test_mobl_arms_inertial_parameters_on_myoarm(bench) -> None:  # type: ignore[no-untyped-def]
-    module, *_ = bench
-    r = _at(bench, module.mobl_inertials(Path(str(MOBL))))
-    name = "MoBL's inertial parameters on MyoArm"
-    c = module.size(r.cyl[name]["total"])
-    assert _printed(module.size(r.locked[name]) / c, "1.346")
-    assert _printed(module.size(r.free[name]) / c, "1.162")

@@ -1,14 +1,13 @@
 """docs/validation.md's "Why short-range stiffness makes the relaxed arm too stiff", from the
 study: ``benchmarks/bench_srs_mechanism.py``'s cases at shoulder 45°, elbow 90° (the model's
 linearisation, no trial simulated), to the digits printed there (measured 2026-12-19 by
-``python benchmarks/bench_srs_mechanism.py``). Case (a) needs the MoBL-ARMS file
-(``ARMIMPEDANCE_MOBL_ARMS``) and is skipped without it.
+``python benchmarks/bench_srs_mechanism.py``). Case (a) needs the MoBL-ARMS file,
+which is not shipped: it is the benchmark's (``--model FILE``), not a test CI would always skip.
 """
 
 from __future__ import annotations
 
 import importlib.util
-import os
 import sys
 from pathlib import Path
 
@@ -22,7 +21,6 @@ from armimpedance.model.registry import build_engine
 pytestmark = pytest.mark.slow
 
 STUDY = Path(__file__).parents[2] / "benchmarks" / "bench_srs_mechanism.py"
-MOBL = os.environ.get("ARMIMPEDANCE_MOBL_ARMS")
 
 
 def _printed(value: float, printed: str) -> bool:
@@ -39,7 +37,7 @@ def bench():  # type: ignore[no-untyped-def]
     spec.loader.exec_module(module)
     engine = build_engine(load_config(overrides=module.CALIBRATION).measure_config().plant)
     posture = module.at_angles(engine, module.SHOULDER_45_ELBOW_90)
-    ratio = module.l0_ratios(engine, Path(MOBL) if MOBL else None)[0]
+    ratio = module.l0_ratios(engine, None)[0]
     return module, engine, posture, module.cases(engine, posture, ratio)
 
 
@@ -72,13 +70,3 @@ def test_without_passive_forces_the_relaxed_hold_is_zero(bench) -> None:  # type
     assert np.all(a == 0.0)
     assert np.all(cases[module.CASES[3]].spring_share == 0.0)
     assert holding_activations(engine, posture, floor=0.0).activations.max() > 0.05
-
-
-@pytest.mark.skipif(not MOBL, reason="no MoBL-ARMS file (ARMIMPEDANCE_MOBL_ARMS) given")
-def test_mobl_arms_optimal_fibre_lengths(bench) -> None:  # type: ignore[no-untyped-def]
-    module, engine, _, cases = bench
-    ss, ee = module.human_intercepts()
-    r = cases[module.CASES[2]].r
-    assert _printed(r[0, 0] / ss, "12.26") and _printed(r[1, 1] / ee, "4.39")
-    brd = engine.muscle_names.index("BRD")
-    assert _printed(cases[module.CASES[2]].spring_share[brd, 1, 1], "16.99")
