@@ -50,7 +50,17 @@ from armimpedance.model.registry import build_engine
 from armimpedance.posture import solve_posture
 from armimpedance.sweep import seed_postures
 
-MODELS = ("hill", "srs_series")
+#: label → the configuration keys it sets: the two of item 3 (measured before item 2's
+#: calibration, pinned so they stay that study) and the calibrated default
+MODELS = {
+    "hill": {"muscle_stiffness.model": "hill", "hold.activation_floor": 0.02},
+    "srs_series": {
+        "muscle_stiffness.model": "srs_series",
+        "muscle_stiffness.gamma": 23.4,
+        "hold.activation_floor": 0.02,
+    },
+    "default": {},
+}
 #: x02, x05 (also y05), y02, y07: medial, central, posterior, anterior
 POSTURES = ("x02", "x05", "y02", "y07")
 MAGNITUDES = (5.0, 10.0, 15.0)  # N
@@ -80,7 +90,7 @@ CAUSES = ("active", "passive", "spring", "geometry", "other")  # other: braces a
 
 
 def points(model: str, labels: tuple[str, ...], n_dir: int) -> list[Point]:
-    mcfg = load_config(overrides={"muscle_stiffness.model": model}).measure_config()
+    mcfg = load_config(overrides=MODELS[model]).measure_config()
     eng = build_engine(mcfg.plant)
     specs = {s.label: s for s in seed_postures()}
     dirs = np.arange(n_dir) * 2 * np.pi / n_dir

@@ -21,6 +21,7 @@ STUDY = Path(__file__).parents[2] / "benchmarks" / "bench_hand_force.py"
 PRINTED = {
     "hill": ("-0.30", "0.00", "0.03", "-0.22"),
     "srs_series": ("3.55", "0.19", "-0.18", "1.99"),
+    "default": ("3.27", "0.05", "0.08", "0.48"),  # issue 20 item 2's calibration
 }
 
 
