@@ -58,7 +58,13 @@ def test_measure_with_series_springs_still_fits_the_reference() -> None:
     * srs_parallel (γ 23.5): K ≈ [[538.5, 409.7], [409.7, 1419.8]], eigenvalues 378, 1581 N/m
                       (docs/sweep.md's SRS table), K error 0.013 %.
     """
-    base = {"muscle_stiffness.model": "srs_series"}
+    # the configuration of docs/muscle_stiffness.md's table, before issue 20's calibration
+    base = {
+        "muscle_stiffness.model": "srs_series",
+        "muscle_stiffness.gamma": 23.4,
+        "hold.activation_floor": 0.02,
+        "arm.joint_damping": 1.0,
+    }
     cfg = load_config(overrides=base).measure_config()
     meas = measure(0.23, 0.33, cfg)
     assert meas.springs is not None and meas.springs.model == "srs_series"
