@@ -14,10 +14,8 @@ from armimpedance.human.compare import (
     INSIDE_TARGET,
     ORIENTATION_TARGET_DEG,
     SIZE_RATIO_TARGET,
-    Summary,
-    basis_text,
-    summarise,
 )
+from armimpedance.human.summary import Summary, basis_text, summarise
 
 TITLE = "Compared with human measurements"
 _QUANTITY = {
