@@ -9,10 +9,7 @@ grid, so that a change of the model that moves the optimum fails here.
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import pytest
 
@@ -21,24 +18,16 @@ from armimpedance.model.registry import build_engine
 from armimpedance.posture import solve_posture
 from armimpedance.sweep import seed_postures
 
+from .studies import load_study, rounds_to
+
 pytestmark = pytest.mark.slow
 
-STUDY = Path(__file__).parents[2] / "benchmarks" / "bench_calibration.py"
 FM = "franklin_milner_2003_joint_K"
-
-
-def _printed(value: float, printed: str) -> bool:
-    digits = len(printed.split(".")[1])
-    return abs(value - float(printed)) <= 0.5 * 10.0**-digits + 1e-12
 
 
 @pytest.fixture(scope="module")
 def study():  # type: ignore[no-untyped-def]
-    spec = importlib.util.spec_from_file_location("bench_calibration", STUDY)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclasses look their module up there
-    spec.loader.exec_module(module)
+    module = load_study("bench_calibration.py")
     base = module.Candidate("hill", 23.4, 0.02, 0.0)
     engine = build_engine(module.measure_config(base).plant)
     arm = module.measure_config(base).plant.arm
@@ -64,10 +53,10 @@ def _chosen(module):  # type: ignore[no-untyped-def]
 def test_the_documented_rows(study, candidate, k_error, fm, angle, unstable) -> None:  # type: ignore[no-untyped-def]
     module, engine, specs, holds = study
     o = module.evaluate(engine, specs, holds, module.Candidate(*candidate))
-    assert _printed(o.k_error, k_error), o.k_error
+    assert rounds_to(o.k_error, k_error), o.k_error
     for value, printed in zip(o.diagonals[FM], fm, strict=True):
-        assert _printed(value, printed), (o.diagonals[FM], fm)
-    assert _printed(o.angle_deg, angle), o.angle_deg
+        assert rounds_to(value, printed), (o.diagonals[FM], fm)
+    assert rounds_to(o.angle_deg, angle), o.angle_deg
     assert o.unstable == unstable
 
 
@@ -112,9 +101,9 @@ def test_myoarms_joint_damping_is_the_viscosity_choice(study) -> None:  # type: 
         errors[round(d, 2)] = module.evaluate(plant, specs, holds, c)
     mid = errors[MYOARM.joint_damping]
     assert all(mid.b_error < o.b_error for d, o in errors.items() if d != MYOARM.joint_damping)
-    assert _printed(mid.b_error, "0.241")
+    assert rounds_to(mid.b_error, "0.241")
     tsuji, gomi = mid.diagonals["tsuji_1995_joint_B"], mid.diagonals["gomi_osu_1998_joint_B"]
     for value, printed in zip(
         [*tsuji[:2], *gomi[:2]], ("0.86", "1.13", "0.97", "0.64"), strict=True
     ):
-        assert _printed(value, printed), (tsuji, gomi)
+        assert rounds_to(value, printed), (tsuji, gomi)

@@ -7,16 +7,13 @@ digits printed there (measured 2026-12-19 by ``python benchmarks/bench_hand_forc
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from .studies import load_study, rounds_to
+
 pytestmark = pytest.mark.slow
 
-STUDY = Path(__file__).parents[2] / "benchmarks" / "bench_hand_force.py"
 #: docs/validation.md, per-posture table, x05: dR_ss/dτ_s, dR_ss/dτ_e, dR_ee/dτ_s, dR_ee/dτ_e
 PRINTED = {
     "hill": ("-0.30", "0.00", "0.03", "-0.22"),
@@ -25,18 +22,9 @@ PRINTED = {
 }
 
 
-def _printed(value: float, printed: str) -> bool:
-    digits = len(printed.split(".")[1])
-    return abs(value - float(printed)) <= 0.5 * 10.0**-digits + 1e-12
-
-
 @pytest.fixture(scope="module")
 def bench():  # type: ignore[no-untyped-def]
-    spec = importlib.util.spec_from_file_location("bench_hand_force", STUDY)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclasses look their module up there
-    spec.loader.exec_module(module)
+    module = load_study("bench_hand_force.py")
     return module
 
 
@@ -46,7 +34,7 @@ def test_the_documented_x05_slopes(bench, model: str) -> None:
     assert len(pts) == 1 + len(bench.MAGNITUDES) * bench.N_DIRECTIONS  # every force held
     slopes, _ = bench.regress(pts, "r_musc")
     got = [slopes[i, j] for _, i, j in bench.SLOPES]
-    assert all(_printed(v, p) for v, p in zip(got, PRINTED[model], strict=True)), got
+    assert all(rounds_to(v, p) for v, p in zip(got, PRINTED[model], strict=True)), got
     # the geometric term is odd in F: over ±F it cancels in the |τ| regression to first order
     # (the reduction over the free motions is not linear in it: measured ≤ 4e-4)
     hand, _ = bench.regress(pts, "r_hand")

@@ -9,10 +9,6 @@ a test that CI would always skip.
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -21,23 +17,14 @@ from armimpedance.model.reference import endpoint_reference
 from armimpedance.model.registry import build_engine
 from armimpedance.posture import solve_posture
 
+from .studies import load_study, rounds_to
+
 pytestmark = pytest.mark.slow
-
-STUDY = Path(__file__).parents[2] / "benchmarks" / "bench_inertia.py"
-
-
-def _printed(value: float, printed: str) -> bool:
-    digits = len(printed.split(".")[1])
-    return abs(value - float(printed)) <= 0.5 * 10.0**-digits + 1e-12
 
 
 @pytest.fixture(scope="module")
 def bench():  # type: ignore[no-untyped-def]
-    spec = importlib.util.spec_from_file_location("bench_inertia", STUDY)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclasses look their module up there
-    spec.loader.exec_module(module)
+    module = load_study("bench_inertia.py")
     cfg = load_config().measure_config()
     engine = build_engine(cfg.plant)
     posture = solve_posture(engine, 0.23, 0.33)
@@ -62,18 +49,18 @@ def test_the_documented_sizes_and_shares(bench) -> None:  # type: ignore[no-unty
     module, *_ = bench
     r = _at(bench)
     cyl = r.cyl["MyoArm"]["total"]
-    assert _printed(module.size(r.free["MyoArm"]) / module.size(cyl), "1.054")
-    assert _printed(module.size(r.locked["MyoArm"]) / module.size(cyl), "1.143")
-    assert _printed(module.size(r.wrist_locked) / module.size(cyl), "1.137")
+    assert rounds_to(module.size(r.free["MyoArm"]) / module.size(cyl), "1.054")
+    assert rounds_to(module.size(r.locked["MyoArm"]) / module.size(cyl), "1.143")
+    assert rounds_to(module.size(r.wrist_locked) / module.size(cyl), "1.137")
     spinless = r.locked["MyoArm, hand bones' own inertia 0"]
-    assert _printed(module.size(spinless) / module.size(cyl), "1.104")
+    assert rounds_to(module.size(spinless) / module.size(cyl), "1.104")
     for (i, j), printed in {(0, 0): "0.746", (0, 1): "-0.274", (1, 1): "2.373"}.items():
-        assert _printed(r.locked["MyoArm"][i, j], printed)
+        assert rounds_to(r.locked["MyoArm"][i, j], printed)
     for (i, j), printed in {(0, 0): "0.659", (0, 1): "-0.329", (1, 1): "2.411"}.items():
-        assert _printed(cyl[i, j], printed)
+        assert rounds_to(cyl[i, j], printed)
     fore = sum(r.shares[k] for k in ("ulna", "radius", "hand"))
-    assert _printed(fore[0, 0], "0.722")
-    assert _printed(r.cyl["MyoArm"]["forearm + hand"][0, 0], "0.634")
+    assert rounds_to(fore[0, 0], "0.722")
+    assert rounds_to(r.cyl["MyoArm"]["forearm + hand"][0, 0], "0.634")
 
 
 def test_the_handle_mass_is_not_in_the_arms_inertia(bench) -> None:  # type: ignore[no-untyped-def]

@@ -7,10 +7,6 @@ which is not shipped: it is the benchmark's (``--model FILE``), not a test CI wo
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -18,23 +14,14 @@ from armimpedance.config import load_config
 from armimpedance.hold import holding_activations
 from armimpedance.model.registry import build_engine
 
+from .studies import load_study, rounds_to
+
 pytestmark = pytest.mark.slow
-
-STUDY = Path(__file__).parents[2] / "benchmarks" / "bench_srs_mechanism.py"
-
-
-def _printed(value: float, printed: str) -> bool:
-    digits = len(printed.split(".")[1])
-    return abs(value - float(printed)) <= 0.5 * 10.0**-digits + 1e-12
 
 
 @pytest.fixture(scope="module")
 def bench():  # type: ignore[no-untyped-def]
-    spec = importlib.util.spec_from_file_location("bench_srs_mechanism", STUDY)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclasses look their module up there
-    spec.loader.exec_module(module)
+    module = load_study("bench_srs_mechanism.py")
     engine = build_engine(load_config(overrides=module.CALIBRATION).measure_config().plant)
     posture = module.at_angles(engine, module.SHOULDER_45_ELBOW_90)
     ratio = module.l0_ratios(engine, None)[0]
@@ -52,14 +39,14 @@ def test_the_documented_cases_at_s45e90(bench) -> None:  # type: ignore[no-untyp
         module.CASES[5]: ("3.27", "1.63"),
     }.items():
         r = cases[name].r
-        assert _printed(r[0, 0] / ss, r_ss) and _printed(r[1, 1] / ee, r_ee), (name, r)
+        assert rounds_to(r[0, 0] / ss, r_ss) and rounds_to(r[1, 1] / ee, r_ee), (name, r)
     base = cases[module.CASES[1]]
     names = engine.muscle_names
     for muscle, i, printed in (("DELT1", 0, "43.15"), ("BRD", 1, "26.61"), ("BRA", 1, "21.48")):
-        assert _printed(base.spring_share[names.index(muscle), i, i], printed), muscle
+        assert rounds_to(base.spring_share[names.index(muscle), i, i], printed), muscle
     tri = names.index("TRIlong")
     tau = -base.passive_force[tri] * base.planar_arms[tri]
-    assert _printed(tau[0], "-9.48") and _printed(tau[1], "-5.45")
+    assert rounds_to(tau[0], "-9.48") and rounds_to(tau[1], "-5.45")
 
 
 def test_without_passive_forces_the_relaxed_hold_is_zero(bench) -> None:  # type: ignore[no-untyped-def]
