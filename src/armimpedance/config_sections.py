@@ -408,6 +408,19 @@ class SweepSection(_Section):
     task_unit: Literal["trial", "condition"] = Field(
         "trial", description="one dask task per trial, or per condition (execution)"
     )
+    connect_timeout: float = Field(
+        15.0,
+        gt=0,
+        le=600,
+        description="longest wait to reach a --scheduler, handshake included, s (execution)",
+    )
+    worker_wait: float = Field(
+        60.0,
+        gt=0,
+        le=86_400,
+        description="longest wait on a --scheduler without workers, at the start or after "
+        "all left, s (execution)",
+    )
     max_conditions: int = Field(
         100_000,
         ge=1,

@@ -81,7 +81,12 @@ def sweep(
             warn(note)
         shown = len(plan.notes)
         if todo:  # reach the scheduler (or start the cluster) before any output
-            plan.connect(scheduler=scheduler, workers=workers, security=tls_security(tls))
+            plan.connect(
+                scheduler=scheduler,
+                workers=workers,
+                security=tls_security(tls),
+                tell=lambda line: console.print(line, markup=False, highlight=False),
+            )
         where = f" on {escape(scheduler)}" if scheduler else ""
         console.print(
             f"sweep {plan.id}: {total} conditions, {total - todo} already in "

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -44,6 +45,7 @@ from armimpedance.sweep.network import (
     local_cluster_kwargs,
     parse_scheduler_address,
 )
+from armimpedance.sweep.reach import WorkerWatch, connect_client
 from armimpedance.sweep.runner import default_workers
 from armimpedance.sweep.store import CONDITIONS_DIR, CONFIG, MANIFEST, SweepStore, sweep_id
 from armimpedance.sweep.task import (
@@ -107,6 +109,7 @@ class Sweep:
         self._held = False
         self._client: Any = None
         self._cluster: Any = None
+        self._watch: WorkerWatch | None = None
         #: What the store found and repaired, one sentence each (for the user).
         self.notes: list[str] = []
 
@@ -179,12 +182,18 @@ class Sweep:
                 self._unlock()
 
     def connect(
-        self, *, scheduler: str | None = None, workers: int = 0, security: Any = None
+        self,
+        *,
+        scheduler: str | None = None,
+        workers: int = 0,
+        security: Any = None,
+        tell: Callable[[str], None] | None = None,
     ) -> None:
         """Reach the scheduler at ``scheduler`` (or start the local cluster) for :meth:`run`.
 
-        Raises :class:`ConfigError` in one line if the scheduler cannot be reached within
-        dask's ``distributed.comm.timeouts.connect``; nothing has been written then.
+        :class:`ConfigError` in one line if the scheduler is not reached, handshake included,
+        within ``[sweep] connect_timeout`` (:mod:`.reach`; nothing written). :meth:`run` waits
+        ``[sweep] worker_wait`` for a worker, at the start or after all left (``tell``: how).
         """
         import dask  # here, not at import: `import armimpedance` stays light
         from dask.distributed import Client, LocalCluster
@@ -193,16 +202,11 @@ class Sweep:
             return
         retries = self.config.sweep.retries
         if scheduler:
-            address = str(parse_scheduler_address(scheduler))
-            timeout = dask.config.get("distributed.comm.timeouts.connect")
-            try:
-                self._client = Client(
-                    address, timeout=timeout, set_as_default=False, security=security
-                )
-            except Exception as exc:  # OSError, TimeoutError, ssl errors, dask's ValueErrors
-                raise ConfigError(
-                    f"cannot reach the dask scheduler at {address}: {type(exc).__name__}: {exc}"
-                ) from exc
+            address = parse_scheduler_address(scheduler)
+            self._client = connect_client(address, self.config.sweep.connect_timeout, security)
+            self._watch = WorkerWatch(
+                self._client, str(address), self.config.sweep.worker_wait, tell
+            )
             return
         n = max(1, min(workers if workers > 0 else default_workers(), len(self.todo)))
         # A worker that dies mid-task counts against the task: twice (retries = 1) and the
@@ -228,6 +232,7 @@ class Sweep:
     def disconnect(self) -> None:
         """Close the connection of :meth:`connect` (and the local cluster)."""
         client, cluster, self._client, self._cluster = self._client, self._cluster, None, None
+        self._watch = None
         if client is not None:
             client.close()
         if cluster is not None:
@@ -236,13 +241,23 @@ class Sweep:
     def _execute(self, progress: Progress | None, task: Task) -> None:
         from dask.distributed import as_completed
 
-        client = self._client
+        client, watch = self._client, self._watch
         assert client is not None
+        if watch is not None:
+            watch.wait_first()  # before a new store is made: no workers, nothing written
         if self.store is not None and not self.store.exists:
             self.store.create(self.config)  # only now that the scheduler is reached
             self._lock()
         futures = {self._submit(client, c, task): c for c in self.todo}
-        for fut in as_completed(futures, loop=client.loop):
+        done = as_completed(futures, loop=client.loop)
+        where = f"in {self.store.root}; rerun to resume" if self.store else "in Sweep.result()"
+        kept = f"the conditions finished are kept {where}"
+        while not done.is_empty():
+            if watch is not None and not done.has_ready():
+                watch.idle(kept)  # bounded when every worker has left
+                time.sleep(0.1)
+                continue
+            fut = next(done)
             cond = futures[fut]
             status = self._collect(fut, cond)
             fut.release()
