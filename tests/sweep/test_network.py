@@ -174,7 +174,7 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
         capture_output=True,
         text=True,
         timeout=300,
-        env={**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"},
+        env=dict(os.environ),
     )
 
 
@@ -194,7 +194,8 @@ def test_an_unreachable_scheduler_leaves_no_sweep_directory(
                 f"tcp://{host}:{_free_port()}", cwd=tmp_path)  # fmt: skip
     assert proc.returncode == 2, proc.stderr
     assert "Traceback" not in proc.stderr
-    assert "error: cannot reach the dask scheduler at tcp://" in proc.stderr
+    assert proc.stderr.startswith("error: --scheduler tcp://")
+    assert "nothing listens there (connection refused)" in proc.stderr
     assert not out.exists()
 
 

@@ -87,6 +87,7 @@ def sweep(
                 security=tls_security(tls),
                 tell=lambda line: console.print(line, markup=False, highlight=False),
             )
+            plan.wait_for_workers()  # before the progress bar
         where = f" on {escape(scheduler)}" if scheduler else ""
         console.print(
             f"sweep {plan.id}: {total} conditions, {total - todo} already in "

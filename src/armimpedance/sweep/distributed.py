@@ -11,11 +11,9 @@ retried ``sweep.retries`` times, and a worker that dies takes its task with it a
 ``sweep.retries`` + 1 times on a local cluster (dask's ``allowed-failures``); after that the
 condition is recorded as failed with its error and the sweep goes on.
 
-Network: the local cluster listens on 127.0.0.1 only and serves no dashboard
-(:mod:`armimpedance.sweep.network`); a ``tls://`` scheduler is reached with the client's
-certificate (``security``). Connecting to a scheduler means trusting it: dask's messages are
-pickled. The scheduler is reached *before* a new sweep directory is made, and a directory is
-computed into by one process at a time (its lock).
+Network (:mod:`.network`, :mod:`.reach`): the local cluster listens on 127.0.0.1 only; a
+scheduler (trusted: dask pickles) is reached within a bound, and has a worker within another,
+*before* a new sweep directory is made. One process computes into a directory (its lock).
 """
 
 from __future__ import annotations
@@ -229,6 +227,12 @@ class Sweep:
             )
         self._client = Client(self._cluster, set_as_default=False)
 
+    def wait_for_workers(self) -> None:
+        """Return once the scheduler of :meth:`connect` has a worker: at most ``[sweep]
+        worker_wait``, then :class:`ComputationError` (a local cluster: at once)."""
+        if self._watch is not None:
+            self._watch.wait_first()
+
     def disconnect(self) -> None:
         """Close the connection of :meth:`connect` (and the local cluster)."""
         client, cluster, self._client, self._cluster = self._client, self._cluster, None, None
@@ -243,8 +247,7 @@ class Sweep:
 
         client, watch = self._client, self._watch
         assert client is not None
-        if watch is not None:
-            watch.wait_first()  # before a new store is made: no workers, nothing written
+        self.wait_for_workers()  # before a new store is made: no workers, nothing written
         if self.store is not None and not self.store.exists:
             self.store.create(self.config)  # only now that the scheduler is reached
             self._lock()

@@ -73,9 +73,10 @@ def _resolve(address: SchedulerAddress, seconds: float) -> list[Any]:
     return list(found)
 
 
-def probe(address: SchedulerAddress, seconds: float) -> None:
-    """Check that something accepts TCP connections at ``address`` within ``seconds``;
-    :class:`ConfigError` in one line otherwise (unresolvable, refused, no answer)."""
+def probe(address: SchedulerAddress, seconds: float) -> Any:
+    """The socket address at which something accepts TCP connections at ``address`` within
+    ``seconds``; :class:`ConfigError` in one line otherwise (unresolvable, refused, no
+    answer)."""
     deadline = time.monotonic() + seconds
     infos = _resolve(address, seconds)
     refused: OSError | None = None
@@ -88,7 +89,7 @@ def probe(address: SchedulerAddress, seconds: float) -> None:
             sock.settimeout(left)
             try:
                 sock.connect(sockaddr)
-                return
+                return family, kind, proto, sockaddr
             except ConnectionRefusedError as exc:
                 refused = exc
             except TimeoutError:
@@ -140,19 +141,38 @@ def _bounded_client() -> type:
     return BoundedClient
 
 
+def _answers_http(found: Any, seconds: float) -> bool:
+    """Whether the peer at ``found`` (from :func:`probe`) answers an HTTP request within
+    ``seconds``: named in the message of a handshake left unanswered."""
+    family, kind, proto, sockaddr = found
+    try:
+        with socket.socket(family, kind, proto) as sock:
+            sock.settimeout(seconds)
+            sock.connect(sockaddr)
+            sock.sendall(b"HEAD / HTTP/1.0\r\n\r\n")
+            return sock.recv(5) == b"HTTP/"
+    except OSError:
+        return False
+
+
 def connect_client(address: SchedulerAddress, seconds: float, security: Any = None) -> Any:
     """A ``distributed.Client`` connected to the scheduler at ``address``, the TCP check, the
     connect and dask's handshake all within ``seconds``; :class:`ConfigError` in one line
     naming the address, what answered there and the fix otherwise."""
-    start = time.monotonic()
-    probe(address, seconds)
-    left = max(seconds - (time.monotonic() - start), 1.0)
+    deadline = time.monotonic() + seconds
+    found = probe(address, seconds)
+    left = deadline - time.monotonic()
+    sniff = min(2.0, left / 5)  # kept for naming what did not answer the handshake
     where = f"--scheduler {address}"
     try:
         return _bounded_client()(
-            str(address), timeout=left, set_as_default=False, security=security
+            str(address), timeout=max(left - sniff, 0.5), set_as_default=False, security=security
         )
     except TimeoutError:
+        if _answers_http(found, max(deadline - time.monotonic(), 0.1)):
+            raise ConfigError(
+                f"{where} is an HTTP server (it answered HTTP, not dask's handshake): {_NOT_DASK}"
+            ) from None
         raise ConfigError(
             f"{where} accepts connections but did not answer dask's handshake within "
             f"{seconds:g} s: {_NOT_DASK} (or raise [sweep] connect_timeout for a slow one)"
