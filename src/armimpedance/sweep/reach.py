@@ -46,6 +46,13 @@ _NOT_DASK = (
 )
 
 
+def _not_dask(address: SchedulerAddress) -> str:
+    """The fix for a peer that does not speak dask's protocol as ``address`` names it."""
+    if address.protocol == "tls":
+        return f"{_NOT_DASK}, or tcp:// if that scheduler does not use TLS"
+    return f"{_NOT_DASK}, or tls:// with --tls-ca/--tls-cert/--tls-key if it uses TLS"
+
+
 def _resolve(address: SchedulerAddress, seconds: float) -> list[Any]:
     """``getaddrinfo`` of the address, at most ``seconds`` (it has no timeout of its own: it
     runs in a daemon thread that is abandoned if it takes longer)."""
@@ -182,12 +189,12 @@ def connect_client(address: SchedulerAddress, seconds: float, security: Any = No
     except OSError as exc:
         raise ConfigError(
             f"{where} accepts connections, then dask's handshake failed "
-            f"({type(exc).__name__}: {exc}): {_NOT_DASK}, or a tls:// / tcp:// mismatch"
+            f"({type(exc).__name__}: {exc}): {_not_dask(address)}"
         ) from None
     except Exception as exc:  # the peer's bytes are not dask's messages
         raise ConfigError(
             f"{where} answered with bytes that are not dask's protocol "
-            f"({type(exc).__name__}: {exc}): {_NOT_DASK}"
+            f"({type(exc).__name__}: {exc}): {_not_dask(address)}"
         ) from None
 
 
