@@ -12,6 +12,7 @@ waited forever.
 
 from __future__ import annotations
 
+import contextlib
 import http.server
 import json
 import logging
@@ -31,7 +32,7 @@ from armimpedance.config import load_config
 from armimpedance.errors import ComputationError, ConfigError
 from armimpedance.sweep import Sweep, reach
 from armimpedance.sweep.conditions import Condition
-from armimpedance.sweep.network import parse_scheduler_address
+from armimpedance.sweep.network import local_cluster_kwargs, parse_scheduler_address
 from armimpedance.sweep.task import ConditionOutcome
 
 BOUND = 2.0  # s, [sweep] connect_timeout and worker_wait in these tests
@@ -258,8 +259,8 @@ def empty_scheduler() -> Iterator[Any]:
     from distributed import LocalCluster
 
     with LocalCluster(
-        n_workers=0, processes=False, protocol="tcp://", host="127.0.0.1", dashboard_address=None,
-        scheduler_kwargs={"dashboard": False}, silence_logs=logging.ERROR,
+        n_workers=0, processes=False, protocol="tcp://", silence_logs=logging.ERROR,
+        **local_cluster_kwargs(),
     ) as cluster:  # fmt: skip
         yield cluster
 
@@ -320,7 +321,14 @@ def _quick(cond: Condition, config: Any) -> ConditionOutcome:
 
     if cond.posture != "g000":
         _RELEASE.wait(ENDS_WITHIN)
-    ds = xr.Dataset({"K": (("row", "col"), [[1.0, 0.0], [0.0, 1.0]])})
+    ds = xr.Dataset(
+        {
+            "K": (("condition", "row", "col"), [[[1.0, 0.0], [0.0, 1.0]]]),
+            "posture": ("condition", [cond.posture]),
+            "co_contraction": ("condition", [cond.level]),
+            "variant": ("condition", [cond.variant]),
+        }
+    )
     return ConditionOutcome(cond.label, "done", ds, "", 0.0, 0.0, os.getpid())
 
 
@@ -335,9 +343,8 @@ def test_workers_that_all_leave_mid_sweep_end_it_after_worker_wait(
     monkeypatch.setattr(reach, "TELL_EVERY", BOUND / 4)
     out = tmp_path / "out"
     with LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://", host="127.0.0.1",
-        dashboard_address=None, scheduler_kwargs={"dashboard": False},
-        silence_logs=logging.CRITICAL,
+        n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://",
+        silence_logs=logging.CRITICAL, **local_cluster_kwargs(),
     ) as cluster:  # fmt: skip
         address = cluster.scheduler_address
         plan = Sweep(_cfg(worker_wait=BOUND, task_unit="condition"), out)
@@ -352,6 +359,7 @@ def test_workers_that_all_leave_mid_sweep_end_it_after_worker_wait(
             plan.connect(scheduler=address, tell=told.append)
             plan.run(progress=leave, task=_quick)
 
+        _RELEASE.clear()
         try:
             exc = _ends(run)
         finally:
@@ -366,3 +374,39 @@ def test_workers_that_all_leave_mid_sweep_end_it_after_worker_wait(
     manifest = json.loads((out / "manifest.json").read_text())
     status = {c["posture"]: c["status"] for c in manifest["conditions"].values()}
     assert status == {"g000": "done", "g001": "pending"}
+
+
+@pytest.mark.slow
+def test_a_scheduler_lost_mid_sweep_fails_the_rest_by_name(tmp_path: Path) -> None:
+    """The scheduler closes after the first condition: dask cancels the other task at once,
+    recorded as failed with the reason (it was "NoneType: None"); the first stays done."""
+    from distributed import LocalCluster
+
+    from armimpedance.sweep.reach import CANCELLED
+
+    cluster = LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://",
+        silence_logs=logging.CRITICAL, **local_cluster_kwargs(),
+    )  # fmt: skip
+    plan = Sweep(_cfg(connect_timeout=BOUND, task_unit="condition"), tmp_path / "out")
+    box: list[Any] = []
+
+    def lose(label: str, status: str) -> None:
+        if label.startswith("g000"):
+            cluster.sync(cluster.scheduler.close)
+
+    def run() -> None:
+        plan.connect(scheduler=cluster.scheduler_address)
+        box.append(plan.run(progress=lose, task=_quick))
+
+    _RELEASE.clear()
+    try:
+        exc = _ends(run)
+    finally:
+        _RELEASE.set()
+        plan.disconnect()
+        with contextlib.suppress(Exception):  # its scheduler is gone: dask's close would wait
+            cluster.close(timeout=BOUND)
+    assert exc is None, exc
+    assert plan.errors() == {"g001-a0.000-healthy": f"failed: {CANCELLED}"}
+    assert box[0]["K"].sel(posture="g000").notnull().all()

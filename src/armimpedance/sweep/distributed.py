@@ -43,7 +43,7 @@ from armimpedance.sweep.network import (
     local_cluster_kwargs,
     parse_scheduler_address,
 )
-from armimpedance.sweep.reach import WorkerWatch, connect_client
+from armimpedance.sweep.reach import CANCELLED, WorkerWatch, close_client, connect_client
 from armimpedance.sweep.runner import default_workers
 from armimpedance.sweep.store import CONDITIONS_DIR, CONFIG, MANIFEST, SweepStore, sweep_id
 from armimpedance.sweep.task import (
@@ -202,8 +202,9 @@ class Sweep:
         if scheduler:
             address = parse_scheduler_address(scheduler)
             self._client = connect_client(address, self.config.sweep.connect_timeout, security)
+            kept = f"in {self.store.root}; rerun to resume" if self.store else "in Sweep.result()"
             self._watch = WorkerWatch(
-                self._client, str(address), self.config.sweep.worker_wait, tell
+                self._client, str(address), self.config.sweep.worker_wait, tell, kept
             )
             return
         n = max(1, min(workers if workers > 0 else default_workers(), len(self.todo)))
@@ -238,7 +239,7 @@ class Sweep:
         client, cluster, self._client, self._cluster = self._client, self._cluster, None, None
         self._watch = None
         if client is not None:
-            client.close()
+            close_client(client)
         if cluster is not None:
             cluster.close()
 
@@ -253,11 +254,9 @@ class Sweep:
             self._lock()
         futures = {self._submit(client, c, task): c for c in self.todo}
         done = as_completed(futures, loop=client.loop)
-        where = f"in {self.store.root}; rerun to resume" if self.store else "in Sweep.result()"
-        kept = f"the conditions finished are kept {where}"
         while not done.is_empty():
             if watch is not None and not done.has_ready():
-                watch.idle(kept)  # bounded when every worker has left
+                watch.idle()  # bounded when every worker has left
                 time.sleep(0.1)
                 continue
             fut = next(done)
@@ -272,8 +271,8 @@ class Sweep:
         try:
             if fut.status == "finished":
                 return self._record(fut.result())
-            exc = fut.exception()
-            message = f"{type(exc).__name__}: {exc}"
+            exc = fut.exception()  # None if dask cancelled it (a lost scheduler connection)
+            message = f"{type(exc).__name__}: {exc}" if exc is not None else CANCELLED
         except Exception as exc:  # a result that cannot be received or stored
             message = f"{type(exc).__name__}: {exc}"
         self._fail(cond.label, message)

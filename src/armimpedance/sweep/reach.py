@@ -25,6 +25,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import functools
+import logging
 import queue
 import socket
 import threading
@@ -35,6 +36,9 @@ from typing import Any
 from armimpedance.errors import ComputationError, ConfigError
 from armimpedance.sweep.network import SchedulerAddress
 
+#: A condition's error when dask cancelled its task (it does when the connection to the
+#: scheduler is lost and not regained within its timeout).
+CANCELLED = "cancelled by dask: the connection to the scheduler was lost; a rerun retries it"
 #: How often the scheduler is asked for its workers while none is there, s.
 POLL = 1.0
 #: How often a wait for workers says so, s.
@@ -198,6 +202,18 @@ def connect_client(address: SchedulerAddress, seconds: float, security: Any = No
         ) from None
 
 
+def close_client(client: Any) -> None:
+    """Close ``client`` without dask's ERROR log (a traceback) of the reconnection to a lost
+    scheduler that closing cancels: that loss is recorded per condition (:data:`CANCELLED`)."""
+    log = logging.getLogger("distributed.client")
+    level = log.level
+    log.setLevel(logging.CRITICAL)
+    try:
+        client.close()
+    finally:
+        log.setLevel(level)
+
+
 def worker_count(client: Any) -> int:
     """How many workers the scheduler of ``client`` has now."""
     info = client.scheduler_info(n_workers=0)
@@ -219,8 +235,10 @@ class WorkerWatch:
         address: str,
         seconds: float,
         tell: Callable[[str], None] | None = None,
+        kept: str = "",
     ) -> None:
         self.client, self.address, self.seconds, self.tell = client, address, seconds, tell
+        self.kept = kept
         self._empty_since: float | None = None
         self._checked = -float("inf")
         self._told = 0.0
@@ -260,14 +278,15 @@ class WorkerWatch:
             self._say(waited, f"waiting for a worker to join the scheduler at {self.address}")
             time.sleep(max(min(POLL, self.seconds - waited), 0.01))
 
-    def idle(self, kept: str) -> None:
-        """Called while no result arrives: :class:`ComputationError` (naming ``kept``, what
-        stays of the sweep) once every worker has been gone for ``seconds``."""
+    def idle(self) -> None:
+        """Called while no result arrives: :class:`ComputationError` once every worker has
+        been gone for ``seconds`` (naming where the finished conditions are: ``kept``)."""
         waited = self._empty_for()
         if waited >= self.seconds:
             raise ComputationError(
                 f"every worker left the scheduler at {self.address} and none joined for "
-                f"{self.seconds:g} s; {kept}; {self._fix()}"
+                f"{self.seconds:g} s; the conditions finished are kept {self.kept}; "
+                f"{self._fix()}"
             )
         if waited > 0:
             self._say(waited, f"no worker is left on the scheduler at {self.address}")
