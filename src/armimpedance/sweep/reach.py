@@ -36,8 +36,8 @@ from typing import Any
 from armimpedance.errors import ComputationError, ConfigError
 from armimpedance.sweep.network import SchedulerAddress
 
-#: A condition's error when dask cancelled its task (it does when the connection to the
-#: scheduler is lost and not regained within its timeout).
+#: A condition's error when dask cancelled its task: it does as soon as the connection to the
+#: scheduler is lost (``Client._reconnect``, dask 2026.11).
 CANCELLED = "cancelled by dask: the connection to the scheduler was lost; a rerun retries it"
 #: How often the scheduler is asked for its workers while none is there, s.
 POLL = 1.0
