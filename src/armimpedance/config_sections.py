@@ -410,13 +410,13 @@ class SweepSection(_Section):
     )
     connect_timeout: float = Field(
         15.0,
-        gt=0,
+        ge=1,
         le=600,
         description="longest wait to reach a --scheduler, handshake included, s (execution)",
     )
     worker_wait: float = Field(
         60.0,
-        gt=0,
+        ge=1,
         le=86_400,
         description="longest wait on a --scheduler without workers, at the start or after "
         "all left, s (execution)",

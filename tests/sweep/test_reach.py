@@ -208,6 +208,15 @@ def test_a_name_lookup_that_hangs_is_bounded(monkeypatch: pytest.MonkeyPatch) ->
     assert f"looking up the host 'head-node' took longer than {BOUND:g} s" in str(exc)
 
 
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [("connect_timeout", 0.5), ("connect_timeout", 601), ("worker_wait", 0), ("worker_wait", 1e9)],
+)
+def test_the_bounds_are_checked_with_the_config(key: str, value: float) -> None:
+    with pytest.raises(ConfigError, match=key):
+        load_config(overrides={f"sweep.{key}": value})
+
+
 # ------------------------------------------------------------------ through the command line
 def _cli(config: Path, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
