@@ -217,6 +217,13 @@ def test_the_bounds_are_checked_with_the_config(key: str, value: float) -> None:
         load_config(overrides={f"sweep.{key}": value})
 
 
+def test_the_bounds_do_not_change_the_sweep_id() -> None:
+    """They decide how long to wait, not a number: a sweep resumes with other bounds."""
+    from armimpedance.sweep.store import sweep_id
+
+    assert sweep_id(_cfg()) == sweep_id(_cfg(connect_timeout=5, worker_wait=300))
+
+
 # ------------------------------------------------------------------ through the command line
 def _cli(config: Path, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
