@@ -81,7 +81,13 @@ def sweep(
             warn(note)
         shown = len(plan.notes)
         if todo:  # reach the scheduler (or start the cluster) before any output
-            plan.connect(scheduler=scheduler, workers=workers, security=tls_security(tls))
+            plan.connect(
+                scheduler=scheduler,
+                workers=workers,
+                security=tls_security(tls),
+                tell=lambda line: console.print(line, markup=False, highlight=False),
+            )
+            plan.wait_for_workers()  # before the progress bar
         where = f" on {escape(scheduler)}" if scheduler else ""
         console.print(
             f"sweep {plan.id}: {total} conditions, {total - todo} already in "
