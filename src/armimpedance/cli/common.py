@@ -6,13 +6,18 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
+from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from armimpedance.cli.exits import console
+from armimpedance.cli.exits import console, stdout_is_terminal
 from armimpedance.errors import ConfigError
 
 if TYPE_CHECKING:
     from armimpedance.config import Config
+
+#: Standard output of the commands; tables stay readable when it is a file or a pipe (rich
+#: would assume 80 columns).
+out = Console(width=None if stdout_is_terminal() else 140)
 
 
 def _progress() -> Progress:

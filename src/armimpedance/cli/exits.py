@@ -71,22 +71,29 @@ class Interrupted(BaseException):
         self.signum = signum
 
 
-#: What the running command wrote that stays whatever ends it (:func:`keep`): a description
-#: and the files that must exist for it to be true.
-_kept: list[tuple[str, tuple[Path, ...]]] = []
+#: What the running command wrote that stays whatever ends it (:func:`keep`), by key: a
+#: description and the files that must exist for it to be true.
+_kept: dict[str, tuple[str, tuple[Path, ...]]] = {}
 
 
-def keep(what: str, *files: Path) -> None:
-    """Record that the running command has written results that stay (``what``: where they
-    are, for the closing line of an interrupt or an error). Given ``files``, it is said only
-    if they all exist by then: called before they are written, so a signal between their
-    rename and this call is not told "nothing was written"."""
-    if all(w != what for w, _ in _kept):
-        _kept.append((what, files))
+def keep(what: str, *files: Path, key: str | None = None) -> None:
+    """Record that the running command has written results that stay (``what``: how many and
+    where, and how to go on, for the closing line of an interrupt or an error). Given
+    ``files``, it is said only if they all exist by then: called before they are written, so
+    a signal between their rename and this call is not told "nothing was written". A later
+    call with the same ``key`` (default ``what``) replaces the earlier one (a count that
+    grows)."""
+    _kept[what if key is None else key] = (what, files)
+
+
+def forget(key: str) -> None:
+    """Drop what :func:`keep` recorded under ``key`` (it no longer stays, e.g. a store that
+    was folded into the results and removed)."""
+    _kept.pop(key, None)
 
 
 def _kept_suffix() -> str:
-    said = [w for w, files in _kept if all(f.exists() for f in files)]
+    said = [w for w, files in _kept.values() if all(f.exists() for f in files)]
     return f"finished results are kept ({'; '.join(said)})" if said else ""
 
 

@@ -9,13 +9,11 @@ and that every output can be written.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import Annotated
 
 import numpy as np
 import typer
-from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
@@ -27,6 +25,7 @@ from armimpedance.cli.common import (  # noqa: F401 - re-exported
     _check_workers,
     _load,
     _progress,
+    out,
     posture_time,
 )
 from armimpedance.cli.compare import register as register_compare
@@ -34,24 +33,14 @@ from armimpedance.cli.exits import (
     ArmImpedanceGroup,
     console,
     interrupted_line,
-    keep,
-    stdout_is_terminal,
     warn,
 )
-from armimpedance.cli.export import EXPORTS_DIR, write_exports
 from armimpedance.cli.export import register as register_export
 from armimpedance.cli.human import register as register_human
+from armimpedance.cli.run import register as register_run
 from armimpedance.cli.sweep import register as register_sweep
 from armimpedance.cli.view import register as register_view
-from armimpedance.errors import ComputationError, ConfigError
-
-if TYPE_CHECKING:
-    from collections.abc import Sequence
-
-    from armimpedance.cli.profile import RunProfile
-    from armimpedance.config import Config
-    from armimpedance.human.entry import HumanEntry
-    from armimpedance.sweep.postures import PostureSpec
+from armimpedance.errors import ConfigError
 
 app = typer.Typer(
     cls=ArmImpedanceGroup,
@@ -64,10 +53,6 @@ register_compare(app)
 register_human(app)
 register_export(app)
 register_view(app)
-# Tables stay readable when stdout is a file or a pipe (rich would assume 80 columns).
-out = Console(width=None if stdout_is_terminal() else 140)
-
-_RESULT_FILES = ("impedance.csv", "impedance.nc", "impedance.sha256", "report.html")
 
 
 def _fmt(mat: np.ndarray) -> str:
@@ -125,177 +110,7 @@ def measure(
     )
 
 
-@app.command()
-def run(
-    config_file: Annotated[Path | None, typer.Option("--config", help="TOML config")] = None,
-    out_dir: Annotated[Path | None, typer.Option("--out", help="output directory")] = None,
-    postures: Annotated[
-        str | None, typer.Option(help='"seed" or "x,y;x,y;…" in m (overrides the config)')
-    ] = None,
-    workers: Annotated[int | None, typer.Option(help="worker processes; 0 = one per core")] = None,
-    overwrite: Annotated[bool, typer.Option(help="replace results already in --out")] = False,
-    engine: EngineOption = None,
-    model: ModelOption = None,
-    body_map: BodyMapOption = None,
-    profile: Annotated[
-        bool, typer.Option("--profile", help="print where the run's time went, by stage")
-    ] = False,
-) -> None:
-    """Run the seed protocol (or the given postures) and write results, figures and report.
-
-    A posture that cannot be measured is reported and skipped; the run exits 0 if any posture
-    was measured, else 2 (every target out of reach or not holdable) or 1 (a computation
-    failed), writing nothing.
-    """
-    from armimpedance.cli.profile import RunProfile
-    from armimpedance.human.lab_data import entries_or_default
-    from armimpedance.report.atomic import remove_stale
-    from armimpedance.report.writable import check_output_dir
-    from armimpedance.sweep import parse_postures
-    from armimpedance.sweep.lock import locked_directory
-    from armimpedance.sweep.postures import PostureSpec
-
-    prof = RunProfile()
-    cfg = _load(config_file, engine, model, body_map)
-    human = entries_or_default(cfg.human.data, warn)  # a malformed row: refused before work
-    target = Path(out_dir or cfg.run.out)
-    if postures is not None:
-        specs = parse_postures(postures)
-    elif cfg.postures.preset == "custom":
-        if not cfg.postures.points:
-            raise ConfigError("postures.points is empty while postures.preset = 'custom'")
-        specs = [PostureSpec(f"p{i + 1:02d}", x, y) for i, (x, y) in enumerate(cfg.postures.points)]
-    else:
-        specs = parse_postures("seed")
-    n_workers = cfg.run.workers if workers is None else workers
-    _check_workers(n_workers)
-    check_output_dir(target, files=_RESULT_FILES, dirs=("figures", EXPORTS_DIR))
-    _refuse_existing(target, overwrite)
-    # One process at a time computes into --out (the sweep's lock); checked again under it.
-    with locked_directory(target, "run"):
-        _refuse_existing(target, overwrite)
-        stale = remove_stale((target, target / "figures", target / EXPORTS_DIR))
-        if stale:
-            warn(f"removed {stale} temporary files left by a killed run in {target}")
-        _run_locked(cfg, target, specs, n_workers, overwrite, profile, prof, human)
-
-
-def _refuse_existing(target: Path, overwrite: bool) -> None:
-    existing = [f for f in _RESULT_FILES if (target / f).exists()]
-    if existing and not overwrite:
-        raise ConfigError(
-            f"{target} already holds results ({', '.join(existing)}); pass --overwrite or "
-            "choose another --out"
-        )
-
-
-def _run_locked(
-    cfg: Config,
-    target: Path,
-    specs: list[PostureSpec],
-    n_workers: int,
-    overwrite: bool,
-    profile: bool,
-    prof: RunProfile,
-    human: Sequence[HumanEntry],
-) -> None:
-    """The run itself, with ``target`` locked: measure, write, draw, report, export;
-    ``human``: the entries to compare with (the package's own unless ``[human] data``)."""
-    from armimpedance.cli.human import warn_not_covered
-    from armimpedance.human import with_comparison
-    from armimpedance.report import make_figures, write_report, write_results
-    from armimpedance.sweep import outcome_dataset, run_postures
-    from armimpedance.sweep.runner import Measured, default_workers
-
-    mcfg = cfg.measure_config()  # the engine and model were checked by _load, unbuilt
-    t0 = time.perf_counter()
-    with _progress() as bar:
-        task = bar.add_task("postures", total=len(specs), last="")
-
-        def tick(spec: PostureSpec, res: Measured | str) -> None:
-            where = f"{spec.label} ({spec.x:.2f}, {spec.y:.2f})"
-            if isinstance(res, str):
-                bar.update(task, advance=1, last=f"{where} failed")
-                return
-            took = posture_time(res.seconds, res.cpu_seconds)
-            bar.update(task, advance=1, last=f"{where} {took}")
-            bar.console.print(f"{where} m measured in {took}", markup=False, highlight=False)
-
-        with prof.stage("measuring postures"):
-            outcome = run_postures(specs, mcfg, workers=n_workers, progress=tick)
-    prof.workers = outcome.stages
-    if outcome.unbuilt:  # what only building finds (the model itself is not usable)
-        error = ConfigError if outcome.exit_code == 2 else ComputationError
-        raise error(f"the {cfg.engine.name} engine cannot be built: {outcome.unbuilt}")
-    for label, msg in outcome.failed.items():
-        warn(f"skipped {label}: {msg}")
-    if not outcome.results:
-        what = (
-            "every target is out of reach or cannot be held"
-            if outcome.exit_code == 2
-            else "the measurements failed"
-        )
-        error = ConfigError if outcome.exit_code == 2 else ComputationError
-        raise error(f"no posture could be measured ({what}); nothing was written")
-    with prof.stage("results: dataset, human comparison, files"):
-        ds = outcome_dataset(outcome, cfg)  # engine: the worker's describe()["engine"]
-        ds = with_comparison(ds, human)  # "Compared with human measurements", computed once
-        if cfg.human.data:
-            warn_not_covered(ds)
-        written = [target / f for f in ("impedance.nc", "impedance.csv", "impedance.sha256")]
-        keep(f"{target}/impedance.nc, impedance.csv", *written)
-        write_results(ds, target, overwrite=overwrite)
-    try:
-        with prof.stage("figures"):
-            figs = make_figures(ds, target, workers=n_workers or default_workers())
-        with prof.stage("report"):
-            write_report(ds, target, figures=figs)
-    except Exception as exc:
-        raise ComputationError(
-            f"the results are written ({target}/impedance.csv, impedance.nc) but the figures or "
-            f"report failed: {type(exc).__name__}: {exc}; `armimpedance report {target}` retries"
-        ) from exc
-    with prof.stage("exports"):
-        write_exports(ds, target, cfg.run.exports, overwrite=overwrite)
-    _summary(ds)
-    skipped = f", {len(outcome.failed)} skipped (above)" if outcome.failed else ""
-    console.print(
-        f"{len(outcome.results)} postures in {time.perf_counter() - t0:.1f} s{skipped} → "
-        f"{escape(str(target))}/ (impedance.csv, impedance.nc, figures/, report.html)",
-        highlight=False,
-    )
-    if profile:
-        prof.print()
-
-
-def _summary(ds) -> None:  # type: ignore[no-untyped-def]
-    table = Table(title="endpoint impedance (fitted; relative error vs model reference)")
-    for col in (
-        "posture",
-        "x, y (m)",
-        "K_xx K_yy (N/m)",
-        "B_xx B_yy (N·s/m)",
-        "M_xx M_yy (kg)",
-        "VAF",
-        "err K/B/M (%)",
-    ):
-        table.add_column(col)
-    for c in ds.condition.values:
-        s = ds.sel(condition=c)
-
-        def rel(a: str, b: str) -> float:
-            return float(100 * np.linalg.norm(s[a] - s[b]) / np.linalg.norm(s[b]))  # noqa: B023
-
-        table.add_row(
-            str(c),
-            f"{float(s.x):.2f}, {float(s.y):.2f}",
-            f"{float(s.K[0, 0]):.1f} {float(s.K[1, 1]):.1f}",
-            f"{float(s.B[0, 0]):.2f} {float(s.B[1, 1]):.2f}",
-            f"{float(s.M[0, 0]):.3f} {float(s.M[1, 1]):.3f}",
-            f"{float(s.vaf):.4f}",
-            f"{rel('K', 'Kref'):.1f}/{rel('B', 'Bref'):.1f}/{rel('M', 'Mref'):.1f}",
-        )
-    out.print(table)
+register_run(app)
 
 
 @app.command()

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import shlex
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
@@ -19,6 +20,9 @@ from armimpedance.cli.common import (
 )
 from armimpedance.cli.exits import console, keep, warn
 from armimpedance.errors import ConfigError
+
+if TYPE_CHECKING:
+    from armimpedance.sweep.distributed import Sweep
 
 
 def sweep(
@@ -72,11 +76,14 @@ def sweep(
         check_connection(scheduler, tls)  # before anything is written
     elif tls is not None:
         raise ConfigError("--tls-ca/--tls-cert/--tls-key need --scheduler tls://HOST:PORT")
+    again = ["armimpedance", "sweep", str(config_file), "--out", str(out_dir)]
+    for option, value in (("--engine", engine), ("--model", model), ("--body-map", body_map)):
+        if value is not None:
+            again += [option, value]
+    again += ["--workers", str(workers)] if workers else []
     with Sweep(_load(config_file, engine, model, body_map), out_dir) as plan:
         total, todo = len(plan.conditions), len(plan.todo)
-        kept = f"{out_dir}/conditions: the same command resumes from them"
-        if todo < total:
-            keep(kept)
+        _keep_conditions(plan, out_dir, shlex.join(again))
         for note in plan.notes:
             warn(note)
         shown = len(plan.notes)
@@ -94,7 +101,7 @@ def sweep(
                 task = bar.add_task("conditions", total=todo, last="")
 
                 def tick(label: str, status: str) -> None:
-                    keep(kept)  # the store has recorded the condition
+                    _keep_conditions(plan, out_dir, shlex.join(again))  # recorded by now
                     bar.update(task, advance=1, last=f"{label} {status}")
 
                 plan.run(progress=tick)
@@ -111,6 +118,20 @@ def sweep(
         "conditions/, sweep.nc, sweep.csv, figures/, report.html)",
         highlight=False,
     )
+
+
+def _keep_conditions(plan: Sweep, out_dir: Path, resume: str) -> None:
+    """Say, in the closing line of an interrupt or an error, how many conditions the store
+    holds and the command that resumes."""
+    if plan.store is None:
+        return
+    counts = plan.store.counts()
+    done, rest = counts.get("done", 0), counts.get("pending", 0) + counts.get("failed", 0)
+    if not done:
+        return
+    how = f"measuring only the other {rest}" if rest else "combining them without measuring again"
+    where = f"{done} of {len(plan.conditions)} conditions in {out_dir}/conditions"
+    keep(f"{where}; `{resume}` resumes, {how}", key="conditions")
 
 
 def register(app: typer.Typer) -> None:

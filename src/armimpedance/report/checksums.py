@@ -2,8 +2,8 @@
 
 The file is in ``sha256sum`` format (``<hex>  <name>``, one line per file), so
 ``sha256sum -c impedance.sha256`` checks a results directory without the package. It is
-written with the results (:func:`~armimpedance.report.store.write_results`, from the staged
-temporaries before they are renamed) and checked by every reader of them
+written with the results (:func:`~armimpedance.report.store.write_results`, from the bytes
+written) and checked by every reader of them
 (:func:`~armimpedance.report.store.read_results`): a file that changed after it was written —
 one flipped bit, a CSV edited in a spreadsheet — is named, not published. A checksum file is
 read as untrusted text: at most :data:`MAX_BYTES`, lines of the one format, known names only.
@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import re
+from collections.abc import Mapping
 from pathlib import Path
 from typing import IO
 
@@ -25,9 +26,11 @@ MAX_BYTES = 4096
 _LINE = re.compile(r"([0-9a-f]{64}) [ *]([A-Za-z0-9._-]{1,64})")
 
 
-def sha256(source: Path | IO[bytes]) -> str:
+def sha256(source: Path | IO[bytes] | bytes | memoryview) -> str:
     """The SHA-256 (hex) of the file at ``source`` (a path or an open binary file, read from
-    where it stands to its end), read in blocks."""
+    where it stands to its end, in blocks), or of the bytes ``source``."""
+    if isinstance(source, bytes | memoryview):
+        return hashlib.sha256(source).hexdigest()
     h = hashlib.sha256()
     if isinstance(source, Path):
         with source.open("rb") as f:
@@ -37,9 +40,10 @@ def sha256(source: Path | IO[bytes]) -> str:
     return h.hexdigest()
 
 
-def checksum_text(files: dict[str, Path]) -> str:
-    """The checksum file's text for ``files`` (final name → the file holding its bytes)."""
-    return "".join(f"{sha256(path)}  {name}\n" for name, path in files.items())
+def checksum_text(files: Mapping[str, Path | bytes | memoryview]) -> str:
+    """The checksum file's text for ``files`` (final name → the file holding its bytes, or
+    the bytes)."""
+    return "".join(f"{sha256(source)}  {name}\n" for name, source in files.items())
 
 
 def read_checksums(directory: Path) -> dict[str, str] | None:

@@ -14,7 +14,7 @@ from pathlib import Path
 import xarray as xr
 
 from armimpedance.errors import StoreError
-from armimpedance.report.atomic import staged
+from armimpedance.report.atomic import write_all
 from armimpedance.report.checksums import (
     CHECKSUM_NAME,
     checksum_text,
@@ -23,7 +23,7 @@ from armimpedance.report.checksums import (
     verify,
 )
 from armimpedance.report.schema import validate_dataset, validate_sweep
-from armimpedance.report.table import flat_columns, write_csv
+from armimpedance.report.table import csv_bytes, flat_columns
 from armimpedance.report.untrusted import read_netcdf4
 
 CSV_NAME = "impedance.csv"
@@ -40,9 +40,11 @@ def write_results(
     """Write ``impedance.csv``, ``impedance.nc`` and their checksums ``impedance.sha256`` into
     ``out_dir`` atomically.
 
-    The files are staged as temporaries beside their final names and renamed only after all
-    were written, so a failure leaves the previous files (or none) in place. The checksums are
-    of the staged bytes.
+    The files are made in memory, written as temporaries beside their final names with
+    ``os.write`` and renamed only after all were written
+    (:func:`~armimpedance.report.atomic.write_all`), so a failure — a full disk: ``OSError``
+    naming the file — leaves the previous files (or none) in place. The checksums are of the
+    bytes written.
 
     Returns:
         ``{"csv": path, "netcdf": path, "checksums": path}``.
@@ -62,17 +64,17 @@ def write_results(
             f"results already exist: {', '.join(existing)}; "
             "pass --overwrite to replace them or choose another --out directory"
         )
-    stored = _netcdf_ready(ds)
+    # Serialised in memory, written by Python: a full disk is one OSError naming the file.
+    data = {CSV_NAME: csv_bytes(columns), NETCDF_NAME: netcdf_bytes(ds)}
     out.mkdir(parents=True, exist_ok=True)
     sums = out / CHECKSUM_NAME
-    with (
-        staged(paths["csv"]) as tmp_csv,
-        staged(paths["netcdf"]) as tmp_nc,
-        staged(sums) as tmp_sums,
-    ):
-        write_csv(columns, tmp_csv)
-        stored.to_netcdf(tmp_nc, engine=NETCDF_ENGINE)
-        tmp_sums.write_text(checksum_text({CSV_NAME: tmp_csv, NETCDF_NAME: tmp_nc}), "ascii")
+    write_all(
+        {
+            paths["csv"]: data[CSV_NAME],
+            paths["netcdf"]: data[NETCDF_NAME],
+            sums: checksum_text(data).encode("ascii"),
+        }
+    )
     return {**paths, "checksums": sums}
 
 
@@ -126,6 +128,12 @@ def read_sweep(path: str | os.PathLike[str]) -> xr.Dataset:
     except (ValueError, KeyError) as exc:
         raise StoreError(f"{p} is not a sweep's results file of armimpedance: {exc}") from exc
     return ds
+
+
+def netcdf_bytes(ds: xr.Dataset) -> bytes:
+    """``ds`` as the bytes of a NetCDF-4 file (:data:`NETCDF_ENGINE`), made in memory: libhdf5
+    never writes to a disk that may be full (it crashes the process when a write fails)."""
+    return bytes(_netcdf_ready(ds).to_netcdf(engine=NETCDF_ENGINE))
 
 
 def _netcdf_ready(ds: xr.Dataset) -> xr.Dataset:

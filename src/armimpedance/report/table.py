@@ -11,6 +11,7 @@ that reads back to the same double.
 from __future__ import annotations
 
 import csv
+import io
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -54,17 +55,23 @@ def dataset_to_frame(ds: xr.Dataset) -> pd.DataFrame:
     return pd.DataFrame(flat_columns(ds))
 
 
+def csv_bytes(columns: Mapping[str, np.ndarray]) -> bytes:
+    """``columns`` (name → one value per row) as the bytes of a UTF-8 CSV file."""
+    text = io.StringIO(newline="")
+    writer = csv.writer(text, lineterminator="\n")
+    writer.writerow(columns)
+    for row in zip(*columns.values(), strict=True):
+        writer.writerow([_format(v) for v in row])
+    return text.getvalue().encode("utf-8")
+
+
 def write_csv(columns: Mapping[str, np.ndarray], path: str | os.PathLike[str]) -> Path:
-    """Write ``columns`` (name → one value per row) to ``path`` as CSV and return the path.
+    """Write ``columns`` (:func:`csv_bytes`) to ``path`` and return the path.
 
     Writes ``path`` directly: callers stage it with :func:`armimpedance.report.atomic.staged`
     (alone, or together with the files it belongs with).
     """
-    with open(path, "w", newline="", encoding="utf-8") as f:
-        writer = csv.writer(f, lineterminator="\n")
-        writer.writerow(columns)
-        for row in zip(*columns.values(), strict=True):
-            writer.writerow([_format(v) for v in row])
+    Path(path).write_bytes(csv_bytes(columns))
     return Path(path)
 
 

@@ -9,7 +9,7 @@ from typing import Any
 
 import xarray as xr
 
-from armimpedance.report.atomic import staged
+from armimpedance.report.atomic import write_bytes
 from armimpedance.report.checksums import sha256
 
 #: Per-condition files are NetCDF-3 written by SciPy: 7 ms per condition against 160 ms with
@@ -22,11 +22,12 @@ _NETCDF3 = (b"CDF\x01", b"CDF\x02")
 
 
 def write_condition(path: Path, ds: xr.Dataset) -> tuple[str, int]:
-    """Write ``ds`` atomically to ``path``; its SHA-256 and size in bytes."""
-    with staged(path) as tmp:
-        ds.to_netcdf(tmp, engine=CONDITION_ENGINE)
-        digest, size = sha256(tmp), tmp.stat().st_size
-    return digest, size
+    """Write ``ds`` atomically to ``path``; its SHA-256 and size in bytes. The file is made in
+    memory and written with ``os.write`` (:func:`~armimpedance.report.atomic.write_bytes`): a
+    full disk is one ``OSError`` naming ``path``."""
+    data = bytes(ds.to_netcdf(engine=CONDITION_ENGINE))
+    write_bytes(path, data)
+    return sha256(data), len(data)
 
 
 def read_condition(path: Path, entry: dict[str, Any]) -> tuple[xr.Dataset | None, str]:

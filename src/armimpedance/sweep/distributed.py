@@ -32,9 +32,9 @@ import xarray as xr
 from armimpedance import errors as error_types
 from armimpedance.config import Config, as_config, config_to_toml
 from armimpedance.errors import ComputationError, ConfigError, StoreError
-from armimpedance.report.atomic import staged
-from armimpedance.report.store import NETCDF_ENGINE
-from armimpedance.report.table import flat_columns, write_csv
+from armimpedance.report.atomic import write_all
+from armimpedance.report.store import netcdf_bytes
+from armimpedance.report.table import csv_bytes, flat_columns
 from armimpedance.report.writable import check_output_dir
 from armimpedance.sweep.applied import check_engine
 from armimpedance.sweep.combine import combine, failures_attr, to_axes
@@ -346,13 +346,12 @@ class Sweep:
 
 
 def write_sweep_outputs(flat: xr.Dataset, out: str | os.PathLike[str]) -> dict[str, Path]:
-    """Write the derived ``sweep.nc`` and ``sweep.csv`` (atomically) beside the store."""
+    """Write the derived ``sweep.nc`` and ``sweep.csv`` beside the store, made in memory and
+    renamed into place together (:func:`~armimpedance.report.atomic.write_all`): a full disk
+    is one ``OSError`` naming the file, the previous ones and the store left as they were."""
     root = Path(out)
     paths = {"netcdf": root / FLAT_NETCDF, "csv": root / FLAT_CSV}
-    with staged(paths["netcdf"]) as tmp:
-        flat.to_netcdf(tmp, engine=NETCDF_ENGINE)
-    with staged(paths["csv"]) as tmp:
-        write_csv(flat_columns(flat), tmp)
+    write_all({paths["netcdf"]: netcdf_bytes(flat), paths["csv"]: csv_bytes(flat_columns(flat))})
     return paths
 
 

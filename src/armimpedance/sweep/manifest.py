@@ -66,7 +66,12 @@ def sweep_identity(cfg: Config) -> dict[str, Any]:
 
 def sweep_id(cfg: Config) -> str:
     """A short hash (16 hex digits) of :func:`sweep_identity`."""
-    text = json.dumps(sweep_identity(cfg), sort_keys=True, separators=(",", ":"))
+    return identity_id(sweep_identity(cfg))
+
+
+def identity_id(identity: dict[str, Any]) -> str:
+    """A short hash (16 hex digits) of an identity (JSON-ready data)."""
+    text = json.dumps(identity, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 

@@ -130,7 +130,9 @@ def run_postures(
     A posture that raises, or whose worker process dies, is a failure of that posture alone
     (its message in :attr:`RunOutcome.failed`); the others are measured. An engine that cannot
     be built stops the run at the first posture that tried (:attr:`RunOutcome.unbuilt`).
-    ``progress(spec, result)`` gets the :class:`Measured` posture or the failure's message.
+    ``progress(spec, result)`` gets the :class:`Measured` posture or the failure's message;
+    an exception it raises (the posture could not be kept) ends the run, the postures not
+    begun cancelled.
     A hand target listed twice (the seed's (0.23, 0.33), on both lines) is measured once and
     reported on each of its lines: the measurement depends on the target alone.
     """
@@ -162,18 +164,22 @@ def run_postures(
     else:
         with ProcessPoolExecutor(max_workers=n) as pool:
             futures = {pool.submit(_measure_one, specs[i], cfg): i for i in unique}
-            for fut in as_completed(futures):
-                i = futures[fut]
-                try:
-                    done[i] = fut.result()
-                except BrokenProcessPool as exc:
-                    done[i] = _Failure(f"its worker process died ({exc})", 1)
-                except Exception as exc:  # e.g. a result that cannot be unpickled
-                    done[i] = _Failure(f"{type(exc).__name__}: {exc}", 1)
-                report(i)
-                if unbuilt():  # every other worker would fail the same way
-                    pool.shutdown(wait=True, cancel_futures=True)
-                    break
+            try:
+                for fut in as_completed(futures):
+                    i = futures[fut]
+                    try:
+                        done[i] = fut.result()
+                    except BrokenProcessPool as exc:
+                        done[i] = _Failure(f"its worker process died ({exc})", 1)
+                    except Exception as exc:  # e.g. a result that cannot be unpickled
+                        done[i] = _Failure(f"{type(exc).__name__}: {exc}", 1)
+                    report(i)
+                    if unbuilt():  # every other worker would fail the same way
+                        pool.shutdown(wait=True, cancel_futures=True)
+                        break
+            except BaseException:  # progress failed (a full disk) or an interrupt: no more
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise
     return _outcome(specs, done)
 
 
@@ -222,5 +228,10 @@ def outcome_dataset(outcome: RunOutcome, cfg: Config, *, engine: str | None = No
         extra=outcome.timing_variables(),
     )
     if outcome.failed:
-        ds.attrs["failed"] = "; ".join(f"{k}: {v}" for k, v in outcome.failed.items())
+        ds.attrs["failed"] = failed_attr(outcome.failed)
     return ds
+
+
+def failed_attr(failed: dict[str, str]) -> str:
+    """The results' ``attrs["failed"]``: each posture not measured and why."""
+    return "; ".join(f"{k}: {v}" for k, v in failed.items())

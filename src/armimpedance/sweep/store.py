@@ -59,6 +59,7 @@ from armimpedance.sweep.manifest import (
     MAX_MANIFEST_BYTES,
     STATUSES,
     _Record,
+    identity_id,
     read_json_bytes,
     sweep_id,
     sweep_identity,
@@ -133,15 +134,23 @@ class SweepStore:
     # ------------------------------------------------------------------ opening
     @classmethod
     def open(
-        cls, root: str | os.PathLike[str], cfg: Config, conditions: list[Condition]
+        cls,
+        root: str | os.PathLike[str],
+        cfg: Config,
+        conditions: list[Condition],
+        *,
+        identity: dict[str, Any] | None = None,
     ) -> SweepStore:
         """The store at ``root`` for ``cfg`` and its ``conditions`` (nothing is written).
 
+        ``identity``: what the numbers depend on, default :func:`sweep_identity` of ``cfg``
+        (a run's store gives its own: :mod:`armimpedance.sweep.run_store`).
         Raises :class:`ConfigError` if ``root`` holds another sweep, or files but no manifest,
         and :class:`StoreError` if its manifest or journal is not what the package writes.
         """
         path = Path(root)
-        ident, sid = sweep_identity(cfg), sweep_id(cfg)
+        ident = sweep_identity(cfg) if identity is None else identity
+        sid = identity_id(ident)
         mpath = path / MANIFEST
         if mpath.exists() or mpath.is_symlink():
             manifest = _validated_manifest(mpath)
