@@ -151,22 +151,27 @@ def test_kept_is_said_only_after_a_command_kept_something(
                for line in after), after  # fmt: skip
 
 
-def test_a_full_disk_at_the_results_does_not_say_kept(
+def test_a_full_disk_before_anything_was_kept_does_not_say_kept(
     tmp_path: Path, tiny: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Writing the results fails (ENOSPC): one line naming the cause and the file, exit 1,
-    no "kept" — nothing was."""
-    import armimpedance.report as report
+    """No space for the first posture's file (ENOSPC where the package writes every byte,
+    ``os.write``): one line naming the cause and the file, exit 1, no "kept" — nothing was —
+    and no store or directory left behind."""
+    real = os.write
 
-    def full(ds, out_dir, **kwargs):  # type: ignore[no-untyped-def]
-        raise OSError(errno.ENOSPC, "No space left on device", str(out_dir / "impedance.nc"))
+    def write(fd: int, data) -> int:  # type: ignore[no-untyped-def]
+        if os.path.basename(os.readlink(f"/proc/self/fd/{fd}")).startswith(".p01.nc."):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd, data)
 
-    monkeypatch.setattr(report, "write_results", full)
-    result = _run(tiny, tmp_path / "res")
+    monkeypatch.setattr(os, "write", write)
+    out = tmp_path / "res"
+    result = _run(tiny, out)
     assert result.exit_code == 1, result.output
     line = [ln for ln in result.stderr.splitlines() if ln.startswith("error:")]
     assert len(line) == 1 and "No space left on device" in line[0], result.stderr
-    assert "impedance.nc" in line[0] and "kept" not in result.stderr
+    assert f"{out}/postures/conditions/p01.nc" in line[0] and "kept" not in result.stderr
+    assert not out.exists()
 
 
 def test_an_interrupt_after_the_results_were_written_says_kept(
@@ -251,9 +256,10 @@ def test_ctrl_c_while_starting_is_one_line(tmp_path: Path, tiny: Path) -> None:
 
 
 @pytest.mark.slow  # a run of the small arm in a new interpreter
-def test_ctrl_c_while_measuring_is_one_line_and_leaves_nothing(tmp_path: Path, tiny: Path) -> None:
-    """SIGINT after the first posture was measured: "interrupted; no results were written",
-    exit 130 (the line used to be missing), and the directory the run made is gone."""
+def test_ctrl_c_while_measuring_keeps_the_postures_measured(tmp_path: Path, tiny: Path) -> None:
+    """SIGINT after the first posture was measured: exit 130 and one line (it used to be
+    missing, and every posture lost) naming how many postures are kept in --out/postures and
+    the command that resumes; their files are there, no temporary file is."""
     out = tmp_path / "res"
     proc = _start(out, tiny)
     lines = _Lines(proc)
@@ -263,10 +269,15 @@ def test_ctrl_c_while_measuring_is_one_line_and_leaves_nothing(tmp_path: Path, t
     assert _ended(proc) == 130
     text = lines.text()
     assert "Traceback" not in text
-    assert [ln for ln in text.splitlines() if "measured in" not in ln and "━" not in ln] == [
-        "interrupted; no results were written"
-    ], text
-    assert not out.exists()
+    (line,) = [ln for ln in text.splitlines() if "measured in" not in ln and "━" not in ln]
+    kept = len(list((out / "postures" / "conditions").glob("*.nc")))
+    assert kept >= 1
+    assert line.startswith(
+        f"interrupted; finished results are kept ({kept} of 18 postures in {out}/postures; "
+        f"`armimpedance run --config {tiny} --out {out} --postures seed --model small_arm "
+        f"--workers 1` resumes, measuring only the other {18 - kept})"
+    ), line
+    assert not _temporaries(out)
 
 
 @pytest.mark.slow  # a run of the small arm in a new interpreter
@@ -315,7 +326,13 @@ def test_an_interrupted_sweep_says_kept_only_after_a_condition_finished(
     from armimpedance.sweep.distributed import Sweep
 
     def run(self, progress=None, **kwargs):  # type: ignore[no-untyped-def]
-        for cond in self.todo[:finished]:
+        import numpy as np
+        import xarray as xr
+
+        self.store.create(self.config)
+        for cond in self.todo[:finished]:  # recorded, then reported, as the sweep does
+            ds = xr.Dataset({"K": (("condition", "row"), np.ones((1, 2)))})
+            self.store.write_done(cond.label, ds, 1.0)
             progress(cond.label, "done")
         raise KeyboardInterrupt
 
@@ -329,8 +346,9 @@ def test_an_interrupted_sweep_says_kept_only_after_a_condition_finished(
     assert result.exit_code == 130, result.output
     assert "Traceback" not in result.stderr
     if finished:
-        assert f"interrupted; finished results are kept ({out}/conditions: the same command " \
-               "resumes from them)" in result.stderr  # fmt: skip
+        assert f"interrupted; finished results are kept (1 of 2 conditions in {out}/conditions; " \
+               f"`armimpedance sweep {cfg} --out {out} --model small_arm` resumes, measuring " \
+               "only the other 1)" in result.stderr  # fmt: skip
     else:
         assert "interrupted; no results were written" in result.stderr
         assert "kept" not in result.stderr

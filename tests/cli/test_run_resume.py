@@ -362,7 +362,7 @@ def test_a_file_too_large_for_the_disk_is_one_line_not_a_crash(tmp_path: Path, t
     second = _cli(_resume_args(line))
     assert second.returncode == 0, second.stderr
     assert "3 of 3 postures already measured" in second.stderr
-    assert "measured in" not in second.stderr
+    assert " m measured in " not in second.stderr
     assert read_results(out).sizes["condition"] == 3
 
 

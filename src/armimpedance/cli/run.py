@@ -231,8 +231,8 @@ def _run_locked(
         written = [target / f for f in ("impedance.nc", "impedance.csv", "impedance.sha256")]
         keep(f"{target}/impedance.nc, impedance.csv", *written)
         write_results(ds, target, overwrite=overwrite)
-        store.remove()  # impedance.nc holds everything the store held
         forget(_KEPT)
+        store.remove()  # impedance.nc holds everything the store held
     try:
         with prof.stage("figures"):
             figs = make_figures(ds, target, workers=n_workers or default_workers())
