@@ -125,30 +125,40 @@ def test_stale_temporaries_are_removed_and_nothing_else(
 def test_kept_is_said_only_after_a_command_kept_something(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    """The OSError and unexpected-error lines carry "finished results are kept" only after
-    :func:`keep`, and then name where."""
+    """The OSError, package-error and unexpected-error lines carry "finished results are
+    kept" only after :func:`keep`, and then name where; a later :func:`keep` of the same key
+    replaces the count, :func:`forget` takes it back."""
     from armimpedance.cli import exits
+    from armimpedance.errors import ComputationError
 
     exits._kept.clear()
     full = OSError(errno.ENOSPC, "No space left on device", "/tmp/x/impedance.nc")
+    engine = ComputationError("the mujoco engine cannot be built: broken")
     assert exit_status(full) == 1
     assert exit_status(ZeroDivisionError("division by zero")) == 1
     assert exit_status(KeyboardInterrupt()) == 130
+    assert exit_status(engine) == 1
     before = capsys.readouterr().err
     assert "No space left on device (/tmp/x/impedance.nc)" in before
     assert "unexpected ZeroDivisionError" in before and "interrupted" in before
     assert "kept" not in before
     keep("/tmp/x/impedance.nc, impedance.csv")
+    keep("1 of 3 postures", key="postures")
+    keep("2 of 3 postures", key="postures")
+    keep("gone", key="other")
+    exits.forget("other")
     try:
         exit_status(full)
         exit_status(ZeroDivisionError("division by zero"))
         exit_status(KeyboardInterrupt())
+        exit_status(engine)
     finally:
         exits._kept.clear()
     after = capsys.readouterr().err.splitlines()
-    assert len(after) == 3
-    assert all("finished results are kept (/tmp/x/impedance.nc, impedance.csv)" in line
-               for line in after), after  # fmt: skip
+    assert len(after) == 4
+    assert all("finished results are kept (/tmp/x/impedance.nc, impedance.csv; 2 of 3 postures)"
+               in line for line in after), after  # fmt: skip
+    assert after[-1].startswith("error: the mujoco engine cannot be built: broken; finished")
 
 
 def test_a_full_disk_before_anything_was_kept_does_not_say_kept(

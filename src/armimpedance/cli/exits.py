@@ -6,8 +6,9 @@ a value of the wrong type, a missing argument), a configuration, a target or a f
 not what it should be; 1 a computation that failed; 130 interrupted (Ctrl-C), 143 terminated
 (SIGTERM, raised as an interrupt so every atomic write removes its temporary file). No Python
 traceback reaches the user, except for an unforeseen error with ``ARMIMPEDANCE_TRACEBACK=1``
-set. A closing line says "finished results are kept" only when the command recorded, with
-:func:`keep`, results it wrote that stay.
+set. A closing line says "finished results are kept (…)" only when the command recorded, with
+:func:`keep`, results it wrote that stay, and then says how many, where, and the command that
+goes on from them.
 
 :class:`ArmImpedanceGroup` is the command group of the app, so the mapping holds however the
 app is invoked (the console script, ``python -m armimpedance``, ``typer.testing.CliRunner``).
@@ -172,7 +173,7 @@ def exit_status(exc: BaseException) -> int:
     if isinstance(exc, typer.Exit):
         return int(exc.exit_code)
     if isinstance(exc, ArmImpedanceError):
-        say("error: ", "red", exc)
+        say("error: ", "red", f"{exc}; {_kept_suffix()}" if _kept_suffix() else exc)
         return int(exc.exit_code)
     if isinstance(exc, _USAGE):
         say("error: ", "red", _usage_message(exc))
