@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import errno
 import os
 from pathlib import Path
 
@@ -14,7 +15,6 @@ from armimpedance.report import (
     CSV_COLUMNS,
     dataset_to_frame,
     read_results,
-    store,
     write_results,
 )
 from armimpedance.report.schema import CSV_STANDARD_EXTRA
@@ -120,34 +120,42 @@ def test_overwrite_replaces_both(small_ds: xr.Dataset, tmp_path: Path) -> None:
     assert sorted(os.listdir(tmp_path)) == ["impedance.csv", "impedance.nc", "impedance.sha256"]
 
 
-def _partial_then_fail(self: xr.Dataset, path: str, *args: object, **kwargs: object) -> None:
-    Path(path).write_bytes(b"half a NetCDF file")
-    raise OSError("disk full")
+def _partial_then_fail(monkeypatch, name: str, exc: BaseException) -> None:  # type: ignore[no-untyped-def]
+    """``os.write`` — where every byte of the results is written — writes half of what it is
+    given for the temporary file of ``name``, then raises ``exc`` (a full disk, an interrupt)."""
+    real = os.write
+
+    def write(fd: int, data) -> int:  # type: ignore[no-untyped-def]
+        if os.path.basename(os.readlink(f"/proc/self/fd/{fd}")).startswith(f".{name}."):
+            real(fd, bytes(data)[: len(data) // 2])
+            raise exc
+        return real(fd, data)
+
+    monkeypatch.setattr(os, "write", write)
 
 
 def test_failed_write_leaves_no_file(small_ds, tmp_path, monkeypatch) -> None:
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", _partial_then_fail)
+    """A full disk at impedance.nc: an OSError naming it, and neither a final name nor any
+    temporary file left."""
     out = tmp_path / "run"
-    with pytest.raises(OSError, match="disk full"):
+    _partial_then_fail(monkeypatch, "impedance.nc", OSError(errno.ENOSPC, "disk full"))
+    with pytest.raises(OSError, match="disk full") as info:
         write_results(small_ds, out)
-    assert os.listdir(out) == []  # neither final name nor any temporary file
+    assert info.value.filename == str(out / "impedance.nc")
+    assert os.listdir(out) == []
 
 
 def test_failed_overwrite_keeps_previous_files(small_ds, tmp_path, monkeypatch) -> None:
     write_results(small_ds, tmp_path)
     before = _listing(tmp_path)
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", _partial_then_fail)
+    _partial_then_fail(monkeypatch, "impedance.nc", OSError(errno.ENOSPC, "disk full"))
     with pytest.raises(OSError):
         write_results(small_ds.assign(K=small_ds["K"] * 2), tmp_path, overwrite=True)
     assert _listing(tmp_path) == before
 
 
 def test_failed_csv_write_leaves_no_file(small_ds, tmp_path, monkeypatch) -> None:
-    def fail(columns: object, path: Path) -> None:
-        path.write_text("condition,x\n")
-        raise KeyboardInterrupt  # an interrupted run, not only an error
-
-    monkeypatch.setattr(store, "write_csv", fail)
+    _partial_then_fail(monkeypatch, "impedance.csv", KeyboardInterrupt())  # an interrupted run
     with pytest.raises(KeyboardInterrupt):
         write_results(small_ds, tmp_path)
     assert os.listdir(tmp_path) == []

@@ -134,23 +134,19 @@ class SweepStore:
     # ------------------------------------------------------------------ opening
     @classmethod
     def open(
-        cls,
-        root: str | os.PathLike[str],
-        cfg: Config,
-        conditions: list[Condition],
-        *,
+        cls, root: str | os.PathLike[str], cfg: Config, conditions: list[Condition], *,
         identity: dict[str, Any] | None = None,
-    ) -> SweepStore:
+    ) -> SweepStore:  # fmt: skip
         """The store at ``root`` for ``cfg`` and its ``conditions`` (nothing is written).
 
-        ``identity``: what the numbers depend on, default :func:`sweep_identity` of ``cfg``
-        (a run's store gives its own: :mod:`armimpedance.sweep.run_store`).
-        Raises :class:`ConfigError` if ``root`` holds another sweep, or files but no manifest,
-        and :class:`StoreError` if its manifest or journal is not what the package writes.
+        ``identity``: what the numbers depend on (default :func:`sweep_identity` of ``cfg``;
+        a run's: :mod:`armimpedance.sweep.run_store`). Raises :class:`ConfigError` if ``root``
+        holds another sweep, or files but no manifest, and :class:`StoreError` if its manifest
+        or journal is not what the package writes.
         """
         path = Path(root)
         ident = sweep_identity(cfg) if identity is None else identity
-        sid = identity_id(ident)
+        sid = identity_id(ident)  # == sweep_id(cfg) by default
         mpath = path / MANIFEST
         if mpath.exists() or mpath.is_symlink():
             manifest = _validated_manifest(mpath)
