@@ -130,10 +130,11 @@ def read_sweep(path: str | os.PathLike[str]) -> xr.Dataset:
     return ds
 
 
-def netcdf_bytes(ds: xr.Dataset) -> bytes:
-    """``ds`` as the bytes of a NetCDF-4 file (:data:`NETCDF_ENGINE`), made in memory: libhdf5
-    never writes to a disk that may be full (it crashes the process when a write fails)."""
-    return bytes(_netcdf_ready(ds).to_netcdf(engine=NETCDF_ENGINE))
+def netcdf_bytes(ds: xr.Dataset) -> bytes | memoryview:
+    """``ds`` as the bytes of a NetCDF-4 file (:data:`NETCDF_ENGINE`), made in memory (not
+    copied again): libhdf5 never writes to a disk that may be full (it crashes the process
+    when a write fails there)."""
+    return _netcdf_ready(ds).to_netcdf(engine=NETCDF_ENGINE)
 
 
 def _netcdf_ready(ds: xr.Dataset) -> xr.Dataset:
