@@ -6,8 +6,9 @@ a value of the wrong type, a missing argument), a configuration, a target or a f
 not what it should be; 1 a computation that failed; 130 interrupted (Ctrl-C), 143 terminated
 (SIGTERM, raised as an interrupt so every atomic write removes its temporary file). No Python
 traceback reaches the user, except for an unforeseen error with ``ARMIMPEDANCE_TRACEBACK=1``
-set. A closing line says "finished results are kept" only when the command recorded, with
-:func:`keep`, results it wrote that stay.
+set. A closing line says "finished results are kept (…)" only when the command recorded, with
+:func:`keep`, results it wrote that stay, and then says how many, where, and the command that
+goes on from them.
 
 :class:`ArmImpedanceGroup` is the command group of the app, so the mapping holds however the
 app is invoked (the console script, ``python -m armimpedance``, ``typer.testing.CliRunner``).
@@ -71,22 +72,29 @@ class Interrupted(BaseException):
         self.signum = signum
 
 
-#: What the running command wrote that stays whatever ends it (:func:`keep`): a description
-#: and the files that must exist for it to be true.
-_kept: list[tuple[str, tuple[Path, ...]]] = []
+#: What the running command wrote that stays whatever ends it (:func:`keep`), by key: a
+#: description and the files that must exist for it to be true.
+_kept: dict[str, tuple[str, tuple[Path, ...]]] = {}
 
 
-def keep(what: str, *files: Path) -> None:
-    """Record that the running command has written results that stay (``what``: where they
-    are, for the closing line of an interrupt or an error). Given ``files``, it is said only
-    if they all exist by then: called before they are written, so a signal between their
-    rename and this call is not told "nothing was written"."""
-    if all(w != what for w, _ in _kept):
-        _kept.append((what, files))
+def keep(what: str, *files: Path, key: str | None = None) -> None:
+    """Record that the running command has written results that stay (``what``: how many and
+    where, and how to go on, for the closing line of an interrupt or an error). Given
+    ``files``, it is said only if they all exist by then: called before they are written, so
+    a signal between their rename and this call is not told "nothing was written". A later
+    call with the same ``key`` (default ``what``) replaces the earlier one (a count that
+    grows)."""
+    _kept[what if key is None else key] = (what, files)
+
+
+def forget(key: str) -> None:
+    """Drop what :func:`keep` recorded under ``key`` (it no longer stays, e.g. a store that
+    was folded into the results and removed)."""
+    _kept.pop(key, None)
 
 
 def _kept_suffix() -> str:
-    said = [w for w, files in _kept if all(f.exists() for f in files)]
+    said = [w for w, files in _kept.values() if all(f.exists() for f in files)]
     return f"finished results are kept ({'; '.join(said)})" if said else ""
 
 
@@ -165,7 +173,7 @@ def exit_status(exc: BaseException) -> int:
     if isinstance(exc, typer.Exit):
         return int(exc.exit_code)
     if isinstance(exc, ArmImpedanceError):
-        say("error: ", "red", exc)
+        say("error: ", "red", f"{exc}; {_kept_suffix()}" if _kept_suffix() else exc)
         return int(exc.exit_code)
     if isinstance(exc, _USAGE):
         say("error: ", "red", _usage_message(exc))
