@@ -397,3 +397,20 @@ def test_a_sweep_nc_too_large_for_the_disk_keeps_the_last_one(tmp_path: Path) ->
     assert line.startswith(f"error: File too large ({out}/sweep.nc); finished results are kept "
                            f"(2 of 2 conditions in {out}/conditions"), line  # fmt: skip
     assert (out / "sweep.nc").read_bytes() == before
+
+
+@pytest.mark.parametrize("overwrite", [False, True])
+def test_a_run_into_a_sweeps_directory_is_refused_before_any_work(tmp_path, overwrite) -> None:
+    """Issue 23's loose end: `run --overwrite` into a sweep's directory mixed the two kinds of
+    output. Refused in one line (exit 2), the sweep's files untouched, nothing measured."""
+    out = tmp_path / "sw"
+    out.mkdir()
+    (out / "manifest.json").write_text("{}", encoding="utf-8")
+    (out / "sweep.nc").write_bytes(b"sweep results")
+    args = ["run", "--postures", "0.23,0.33", "--out", str(out)]
+    res = CliRunner().invoke(app, args + (["--overwrite"] if overwrite else []))
+    assert res.exit_code == 2, res.output
+    (line,) = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert "holds a sweep (manifest.json, sweep.nc)" in line and "another --out" in line
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "sweep.nc"]
+    assert (out / "sweep.nc").read_bytes() == b"sweep results"

@@ -149,6 +149,17 @@ def _given(
 
 
 def _refuse_existing(target: Path, overwrite: bool) -> None:
+    from armimpedance.sweep.distributed import FLAT_CSV, FLAT_NETCDF
+    from armimpedance.sweep.manifest import CONDITIONS_DIR, MANIFEST
+
+    # what marks a sweep's directory: a run never writes into one, --overwrite or not
+    marks = (MANIFEST, CONDITIONS_DIR, FLAT_NETCDF, FLAT_CSV)
+    sweep = [f for f in marks if (target / f).exists() or (target / f).is_symlink()]
+    if sweep:
+        raise ConfigError(
+            f"{target} holds a sweep ({', '.join(sweep)}), which a run must not mix with; "
+            "choose another --out (--overwrite replaces a run's results only)"
+        )
     existing = [f for f in RESULT_FILES if (target / f).exists()]
     if existing and not overwrite:
         raise ConfigError(
