@@ -14,6 +14,10 @@ docs/opensim.md extrapolates the time per posture on a MoBL-ARMS-sized model.
 
     python benchmarks/bench_opensim.py [--quick]
         --quick: 3 directions × 0.3 s, 0.1 s settle; two integrators; 0.2 s scaling trials
+    python benchmarks/bench_opensim.py --model PATH.osim [--seed]   (or ARMIMPEDANCE_MOBL=PATH)
+        a file of your own (e.g. MoBL-ARMS 4.1, never part of the project): the formulation
+        before issue 22 (braces as springs in the trials) against the default (braces held),
+        interleaved, on the short protocol (4 directions × 0.8 s, 0.5 s settle) or --seed's
 
 The machine is shared: CPU seconds are the steadier measure; both are printed.
 """
@@ -21,6 +25,7 @@ The machine is shared: CPU seconds are the steadier measure; both are printed.
 from __future__ import annotations
 
 import dataclasses
+import os
 import sys
 import tempfile
 import time
@@ -162,6 +167,44 @@ def compare(protocol: PerturbationProtocol) -> dict[str, float]:
     return out
 
 
+#: the short protocol of issue 22's measurement on MoBL-ARMS
+SHORT = PerturbationProtocol(duration=0.8, n_directions=4, settle_time=0.5)
+
+
+def compare_file(path: str, protocol: PerturbationProtocol) -> dict[str, float]:
+    """The braces as springs during the trials (before issue 22) against held (the default),
+    on a user's file, interleaved; prints and returns the summary numbers."""
+    sim = _simulated(protocol)
+    print(f"--- sprung vs held braces: {path} at {POSTURE} m, {sim:.1f} s simulated each")
+    config = dataclasses.replace(PLANT, model=path)
+    plants = {
+        "sprung": OpenSimPlant(config, stepping=Stepping(hold_braced=False)),
+        "held": OpenSimPlant(config, stepping=Stepping()),
+    }
+    fits, wall, cpu = _interleaved(plants, protocol)
+    for name, res in fits.items():
+        err = res.relative_errors()
+        print(
+            f"{name:7s}: {wall[name]:7.1f} s wall, {cpu[name]:7.1f} s CPU simulating → "
+            f"{wall[name] / sim:.2f} wall-s and {cpu[name] / sim:.2f} CPU-s per simulated "
+            f"second; vs reference K {100 * err['K']:.2f} B {100 * err['B']:.2f} "
+            f"M {100 * err['M']:.2f} %"
+        )
+    out = {"cpu_ratio": cpu["sprung"] / cpu["held"], "wall_ratio": wall["sprung"] / wall["held"]}
+    for n in "KBM":
+        a, b = getattr(fits["held"], n), getattr(fits["sprung"], n)
+        out[n] = _rel(a, b)
+        print(f"  {n} sprung {np.round(b, 4).tolist()}  held {np.round(a, 4).tolist()}")
+    met = out["K"] < 0.01 and max(out["B"], out["M"]) < 0.05
+    print(
+        f"summary {date.today().isoformat()}: held braces {out['cpu_ratio']:.2f}× (CPU) / "
+        f"{out['wall_ratio']:.2f}× (wall) faster; K, B, M differ "
+        + " / ".join(f"{100 * out[n]:.2f}" for n in "KBM")
+        + f" % (targets K < 1 %, B, M < 5 %: {'met' if met else 'NOT met'})"
+    )
+    return out
+
+
 def integrators(protocol: PerturbationProtocol, quick: bool = False) -> None:
     """CPU cost and the fit of the integrated trials for a few integrators and accuracies
     (``quick``: two of them and a 0.2 s null trial, a smoke run)."""
@@ -287,7 +330,23 @@ def scaling(quick: bool = False) -> None:
     )
 
 
+def _model_argument() -> str | None:
+    """The file given by ``--model PATH`` or ``ARMIMPEDANCE_MOBL``, else None."""
+    if "--model" in sys.argv:
+        i = sys.argv.index("--model")
+        if i + 1 >= len(sys.argv):
+            sys.exit("bench_opensim.py: --model needs a path to a .osim file")
+        return sys.argv[i + 1]
+    return os.environ.get("ARMIMPEDANCE_MOBL") or None
+
+
 def main() -> None:
+    path = _model_argument()
+    if path is not None:
+        if not Path(path).is_file():
+            sys.exit(f"bench_opensim.py: {path} is not a file; give the .osim by --model PATH")
+        compare_file(path, SEED if "--seed" in sys.argv else SHORT)
+        return
     quick = "--quick" in sys.argv
     protocol = SMOKE if quick else SEED
     t0 = time.perf_counter()

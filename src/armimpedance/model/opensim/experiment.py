@@ -232,6 +232,8 @@ class Experiment:
     x and y), empty if none; ``man`` and ``gains`` the manipulandum and its PD gains. If the
     model carries the PD law as force elements (:func:`.pdlaw.add_pd_law`), ``setpoint`` reaches
     its set-point (else None); ``layout`` says where each coordinate sits in a stored state.
+    ``held`` names the braced coordinates locked at the angles :meth:`place` puts them at (a
+    rigid brace: ``Stepping.hold_braced``), empty to leave them on their springs.
     """
 
     def __init__(
@@ -241,8 +243,10 @@ class Experiment:
         supports: tuple[str, ...],
         man: Manipulandum,
         gains: Controller,
+        held: tuple[str, ...] = (),
     ) -> None:
         self.model = model
+        self.held_names = held
         self.arm = arm
         self.support_names = supports
         self.man, self.gains = man, gains
@@ -260,6 +264,7 @@ class Experiment:
         self.mq = [cs.get(f"manip_q{i}") for i in (1, 2)]
         self.all_coords = [cs.get(c) for c in self.arm.names]
         self.supports = [cs.get(c) for c in self.support_names]
+        self.held = [cs.get(c) for c in self.held_names]
         ctrl = osim.PrescribedController.safeDownCast(m.getControllerSet().get(CONTROLLER))
         funcs = ctrl.get_ControlFunctions()  # one Constant per muscle, in the muscles' order
         self._excitations = [
@@ -292,6 +297,8 @@ class Experiment:
         grip = arm.grip_position()
         s = self.state
         s.setTime(0.0)
+        for c in self.held:  # a locked coordinate keeps its value: unlocked to be placed
+            c.setLocked(s, False)
         for bare_c, c in zip(arm.all_coords, self.all_coords, strict=True):
             c.setValue(s, bare_c.getValue(arm.state), False)
         if self.supports:
@@ -305,6 +312,8 @@ class Experiment:
         self.mq[0].setValue(s, q1, False)
         self.mq[1].setValue(s, q2, False)
         s.setU(osim.Vector(s.getNU(), 0.0))
+        for c in self.held:  # locked where placed: the lock holds the value it finds
+            c.setLocked(s, True)
         self.model.realizePosition(s)
         return state_array(s)
 

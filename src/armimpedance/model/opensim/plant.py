@@ -121,7 +121,9 @@ class OpenSimPlant:
         if self.stepping.scheme == "integrated":
             add_pd_law(model, link2, man, gains, self.arm.frame.origin)
         model.finalizeConnections()
-        return Experiment(model, self.arm, self.layout.supports, man, gains)
+        lay = self.layout
+        held = lay.coordinates[lay.n_solved :] if self.stepping.hold_braced else ()
+        return Experiment(model, self.arm, lay.supports, man, gains, held)
 
     # ----------------------------------------------------------------- Posable
     @property
@@ -250,6 +252,11 @@ class OpenSimPlant:
                 + (
                     f", steps ≤ {self.stepping.max_step:g} s"
                     if self.stepping.scheme == "integrated" and self.stepping.max_step
+                    else ""
+                )
+                + (
+                    f"; braced {', '.join(self.experiment.held_names)} held"
+                    if self.experiment.held_names
                     else ""
                 )
             ),

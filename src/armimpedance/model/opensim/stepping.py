@@ -44,6 +44,15 @@ class Stepping:
     (``max_step=None`` to lift it where the limit is higher). CPodes (implicit) steps much
     further during a push but stalls at rest (``benchmarks/bench_opensim.py``,
     docs/opensim.md).
+
+    ``hold_braced`` (default): the braced coordinates (3-D: pro/sup, deviation, flexion;
+    planar: the wrist) are locked at their held angles during the trials, the brace taken as
+    rigid. On MoBL-ARMS the hand's small rotational inertia (≈ 1e-4 kg·m²) about the grip,
+    against the braces' and wrist muscles' damping, is the mode that limits Merson's step
+    (1.27 ms at rest, 0.6 ms in the rise); held, the step reaches the 2.5 ms cap at rest and
+    a trial needs ≈ 2.4× fewer evaluations, with K, B, M within 0.3 % of the sprung braces'
+    (docs/opensim.md). ``False``: the braces are the springs of ``[bracing]`` in the trials
+    too, as before.
     """
 
     scheme: Literal["integrated", "stepped"] = "integrated"
@@ -51,6 +60,7 @@ class Stepping:
     integrator: str = "rkm"
     accuracy: float = 1e-7
     max_step: float | None = 2.5e-3
+    hold_braced: bool = True
 
     def __post_init__(self) -> None:
         if self.scheme not in ("integrated", "stepped"):
@@ -63,4 +73,11 @@ class Stepping:
     @classmethod
     def stepped(cls) -> Stepping:
         """The first loop: PD torques held over 0.5 ms, Runge–Kutta–Merson at 1e-7 per period."""
-        return cls(scheme="stepped", period=5e-4, integrator="rkm", accuracy=1e-7, max_step=None)
+        return cls(
+            scheme="stepped",
+            period=5e-4,
+            integrator="rkm",
+            accuracy=1e-7,
+            max_step=None,
+            hold_braced=False,
+        )
