@@ -341,13 +341,13 @@ def _model_argument() -> str | None:
 
 
 def main() -> None:
-    path = _model_argument()
+    quick = "--quick" in sys.argv
+    path = None if quick else _model_argument()
     if path is not None:
         if not Path(path).is_file():
             sys.exit(f"bench_opensim.py: {path} is not a file; give the .osim by --model PATH")
         compare_file(path, SEED if "--seed" in sys.argv else SHORT)
         return
-    quick = "--quick" in sys.argv
     protocol = SMOKE if quick else SEED
     t0 = time.perf_counter()
     summary = compare(protocol)

@@ -2,7 +2,7 @@
 same linearised arm and against Λ with the braced coordinates held.
 
     python benchmarks/osim_inertia.py --model PATH.osim [--x 0.23 --y 0.33]
-    (or ARMIMPEDANCE_MOBL=PATH.osim)
+    (or ARMIMPEDANCE_MOBL=PATH.osim; ``--model small_arm_3d``: the 3-D test arm, a smoke run)
 
 Λ (the reference) is the Schur complement of the mass matrix over every free motion, the
 braced forearm and wrist coordinates included; during a slow push they are held by their

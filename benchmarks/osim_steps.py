@@ -2,7 +2,7 @@
 and rejected steps on a short stretch, with one candidate stiff mode toggled at a time.
 
     python benchmarks/osim_steps.py --model PATH.osim [--seconds 0.05] [--only NAME,…]
-    (or ARMIMPEDANCE_MOBL=PATH.osim)
+    (or ARMIMPEDANCE_MOBL=PATH.osim; ``--model small_arm_3d``: the 3-D test arm, a smoke run)
 
 For each variant: the arm built from the file (the variant's change applied to the loaded
 model or to the config), posed at (0.23, 0.33) m and held at activation floor 0.02, placed at
@@ -111,6 +111,7 @@ VARIANTS: dict[str, tuple[Modifier | None, dict[str, object], Stepping]] = {
     "braces held (default)": (None, {}, Stepping()),
     "braces held uncapped": (None, {}, Stepping(max_step=None)),
     "braces held rk3": (None, {}, Stepping(integrator="rk3", max_step=None)),
+    "braces held rkm 1e-6": (None, {}, Stepping(accuracy=1e-6)),
 }
 
 

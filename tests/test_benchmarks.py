@@ -45,6 +45,16 @@ QUICK = {
     "bench_store.py": ["20"],  # the sizes to record
     "bench_sweep.py": ["--quick"],
     "bench_validation.py": ["--quick"],
+    # the file-only studies of issue 22 on the 3-D test arm built in code
+    "osim_inertia.py": ["--model", "small_arm_3d"],
+    "osim_steps.py": [
+        "--model",
+        "small_arm_3d",
+        "--seconds",
+        "0.02",
+        "--only",
+        "sprung braces (before),braces held (default)",
+    ],
 }
 
 
