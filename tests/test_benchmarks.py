@@ -82,3 +82,22 @@ def test_benchmark_runs(name: str) -> None:
     tail = "\n".join(output.splitlines()[-30:])
     assert proc.returncode == 0, f"{name} exited {proc.returncode}:\n{tail}"
     assert "Traceback (most recent call last)" not in output, f"{name} printed a traceback:\n{tail}"
+
+
+def test_bench_opensim_refuses_a_missing_model_file(tmp_path: Path) -> None:
+    """``--model`` names a file that is not there: one line naming it, no traceback."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT / "src"), env.get("PYTHONPATH")) if p)
+    missing = tmp_path / "MOBL_ARMS.osim"
+    proc = subprocess.run(
+        [sys.executable, str(BENCHMARKS / "bench_opensim.py"), "--model", str(missing)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT_S,
+        check=False,
+    )
+    assert proc.returncode != 0
+    assert f"{missing} is not a file" in proc.stderr
+    assert "Traceback" not in proc.stderr
