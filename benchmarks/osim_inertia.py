@@ -56,6 +56,28 @@ def held(
     return np.linalg.inv(jn @ np.linalg.solve(basis.T @ mat @ basis, jn.T))
 
 
+def fastest_modes(
+    lin: Linearisation, rows: np.ndarray, coords: tuple[str, ...], n: int = 3
+) -> tuple[np.ndarray, str]:
+    """The ``n`` largest |λ| (1/s) of M s² + D s + K = 0 on the arm with the grip held (its x, y
+    and the supports fixed) and ``rows`` (coordinates held) added: the fast modes a trial's
+    explicit integrator has to resolve while the handle barely moves; and the coordinates the
+    fastest one moves most (shares of its mode shape). Empty if nothing is left free."""
+    basis = null_space(np.vstack([lin.support_jacobian, lin.hand_jacobian, rows]))
+    if basis.shape[1] == 0:
+        return np.zeros(0), "no free motion"
+    k, d, m = (basis.T @ x @ basis for x in (lin.stiffness, lin.damping, lin.inertia))
+    size = k.shape[0]
+    minv = np.linalg.inv(m)
+    companion = np.block([[np.zeros((size, size)), np.eye(size)], [-minv @ k, -minv @ d]])
+    lam, vec = np.linalg.eig(companion)
+    order = np.argsort(np.abs(lam))[::-1]
+    shape = np.abs(basis @ vec[:size, order[0]])
+    shape /= shape.sum()
+    top = np.argsort(shape)[::-1][:3]
+    return np.abs(lam[order[:n]]), ", ".join(f"{coords[i]} {shape[i]:.2f}" for i in top)
+
+
 def _rel(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
@@ -95,6 +117,17 @@ def main() -> None:
                 f" vs reference {100 * _rel(h, r):.2f} %"
             )
     print(f"K_ref {np.round(ref.K, 3).tolist()}  B_ref {np.round(ref.B, 3).tolist()}")
+    none = np.zeros((0, len(coords)))
+    rows = np.zeros((3, len(coords)))
+    for i, n in enumerate(BRACED):
+        rows[i, coords.index(n)] = 1.0
+    for name, r in (("braces as springs", none), ("braces held", rows)):
+        lam, moves = fastest_modes(lin, r, coords)
+        limit = f"{1e3 * 3.5 / lam[0]:.2f} ms" if len(lam) else "none"
+        print(
+            f"grip held, {name}: fastest |λ| {np.round(lam, 1).tolist()} 1/s ({moves}) → "
+            f"Merson's real-axis limit 3.5/|λ|: {limit}"
+        )
     fit = None if args.fit is None else np.array(args.fit).reshape(2, 2)
     for name, m in rows.items():
         line = f"{name:42s} {np.round(m, 4).tolist()}  vs Λ {100 * _rel(m, ref.M):6.2f} %"
