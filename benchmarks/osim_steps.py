@@ -29,7 +29,7 @@ from armimpedance.hold import holding_activations
 from armimpedance.model.opensim import plant as plant_module
 from armimpedance.model.opensim.plant import OpenSimPlant
 from armimpedance.model.opensim.trial import Stepping
-from armimpedance.model.params import Bracing, PlantConfig
+from armimpedance.model.params import Arm, Bracing, PlantConfig
 from armimpedance.perturb import minimum_jerk
 from armimpedance.posture import solve_posture
 
@@ -96,6 +96,7 @@ VARIANTS: dict[str, tuple[Modifier | None, dict[str, object], Stepping]] = {
     "hand inertia x10": (_scale_body(("hand",), 10.0), {}, OLD),
     "proximal_row inertia x100": (_scale_body(("proximal_row",), 100.0), {}, OLD),
     "no wrapping": (_no_wrapping, {}, OLD),
+    "phantom inertia 1e-3": (None, {"arm": Arm(phantom_inertia=1e-3)}, OLD),
     "handle mass 1 kg": (None, {"handle_mass": 1.0}, OLD),
     "handle mass 2 kg": (None, {"handle_mass": 2.0}, OLD),
     "PD damping Bm / 2": (None, {"pd_damping": 0.5}, OLD),
@@ -126,6 +127,8 @@ def run(model_path: str, name: str, seconds: float) -> dict[str, float]:
         return m, source
 
     config = PlantConfig(engine="opensim", model=model_path)
+    if "arm" in changes:
+        config = dataclasses.replace(config, arm=changes["arm"])
     if "bracing" in changes:
         config = dataclasses.replace(config, bracing=changes["bracing"])
     if "handle_mass" in changes:
