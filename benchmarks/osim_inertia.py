@@ -118,10 +118,10 @@ def main() -> None:
             )
     print(f"K_ref {np.round(ref.K, 3).tolist()}  B_ref {np.round(ref.B, 3).tolist()}")
     none = np.zeros((0, len(coords)))
-    rows = np.zeros((3, len(coords)))
+    braced = np.zeros((3, len(coords)))
     for i, n in enumerate(BRACED):
-        rows[i, coords.index(n)] = 1.0
-    for name, r in (("braces as springs", none), ("braces held", rows)):
+        braced[i, coords.index(n)] = 1.0
+    for name, r in (("braces as springs", none), ("braces held", braced)):
         lam, moves = fastest_modes(lin, r, coords)
         limit = f"{1e3 * 3.5 / lam[0]:.2f} ms" if len(lam) else "none"
         print(
