@@ -47,6 +47,16 @@ QUICK = {
     "bench_srs_mechanism.py": ["--quick"],  # without a MoBL-ARMS file: (a) is skipped
     "bench_sweep.py": ["--quick"],
     "bench_validation.py": ["--quick"],
+    # the file-only studies of issue 22 on the 3-D test arm built in code
+    "osim_inertia.py": ["--model", "small_arm_3d"],
+    "osim_steps.py": [
+        "--model",
+        "small_arm_3d",
+        "--seconds",
+        "0.02",
+        "--only",
+        "sprung braces (before),braces held (default)",
+    ],
 }
 
 
@@ -74,3 +84,22 @@ def test_benchmark_runs(name: str) -> None:
     tail = "\n".join(output.splitlines()[-30:])
     assert proc.returncode == 0, f"{name} exited {proc.returncode}:\n{tail}"
     assert "Traceback (most recent call last)" not in output, f"{name} printed a traceback:\n{tail}"
+
+
+def test_bench_opensim_refuses_a_missing_model_file(tmp_path: Path) -> None:
+    """``--model`` names a file that is not there: one line naming it, no traceback."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT / "src"), env.get("PYTHONPATH")) if p)
+    missing = tmp_path / "MOBL_ARMS.osim"
+    proc = subprocess.run(
+        [sys.executable, str(BENCHMARKS / "bench_opensim.py"), "--model", str(missing)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT_S,
+        check=False,
+    )
+    assert proc.returncode != 0
+    assert f"{missing} is not a file" in proc.stderr
+    assert "Traceback" not in proc.stderr
