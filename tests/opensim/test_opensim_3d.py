@@ -171,17 +171,25 @@ def test_the_reference_needs_the_support_loads_and_the_rhythm_slopes(central, pl
 
 
 def test_fitted_b_and_m_are_the_low_frequency_impedance(central, plant):
-    """The B and M errors against B_ref and Λ (≈ 3 % each) are the reference's definition, not
-    the simulation: the fit agrees with the low-frequency expansion of the same linearisation
-    much more closely (docs/opensim.md)."""
+    """The reference is the linearisation of the system the trials simulate: with the braces
+    held (issue 22) the fit's B and M are within 1 % of B_ref and Λ. With the braced
+    coordinates left free in the reference, as before, they were ≈ 3 % off: the reference's
+    definition, not the simulation (docs/opensim.md)."""
     lin = plant.linearise(central.posture.coordinates, central.hold.activations)
     k, b, m = low_frequency_impedance(lin)
     np.testing.assert_allclose(k, central.reference.K, atol=1e-9)
-
-    assert _rel(central.M, central.reference.M) > 0.02  # the gap this test explains
-    assert _rel(central.B, central.reference.B) > 0.02
+    assert _rel(central.M, central.reference.M) < 0.01
+    assert _rel(central.B, central.reference.B) < 0.01
     assert _rel(central.M, m) < 0.01
     assert _rel(central.B, b) < 0.01
+    n_held = len(plant.experiment.held_names)
+    assert n_held == 3  # pro/sup, deviation, flexion
+    free = dataclasses.replace(
+        lin,
+        support_jacobian=lin.support_jacobian[:-n_held],
+        support_load=lin.support_load[:-n_held],
+    )
+    assert _rel(central.M, endpoint_reference(free).M) > 0.02  # the old definition's gap
 
 
 def test_hand_stays_on_the_handle_and_the_rhythm_holds(plant):

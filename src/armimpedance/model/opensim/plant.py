@@ -17,6 +17,7 @@ docs/opensim.md has the measured numbers and the limits.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
@@ -228,8 +229,22 @@ class OpenSimPlant:
 
         3-D: K includes the geometric stiffness of the support loads, −∂(J_c(u)ᵀλ)/∂u at fixed
         λ, and the mass matrix TᵀM(q)T the elbow carriage's 1 g (as the MuJoCo plant).
+
+        With the braces held during the trials (``Stepping.hold_braced``, the default) the
+        held coordinates are constraints here too, rows of ``support_jacobian``: the reference
+        is the linearisation of the system the trials simulate (issue 22: with them free, Λ
+        let the light hand turn about the grip and was 20 % below the fitted M on MoBL-ARMS).
         """
-        return statics.linearise(self.arm, self.layout, u, activations, step=step)
+        lin = statics.linearise(self.arm, self.layout, u, activations, step=step)
+        held = [self.coordinate_names.index(n) for n in self.experiment.held_names]
+        if not held:
+            return lin
+        rows = np.eye(len(self.coordinate_names))[held]
+        return dataclasses.replace(
+            lin,
+            support_jacobian=np.vstack([lin.support_jacobian, rows]),
+            support_load=np.concatenate([lin.support_load, np.zeros(len(held))]),
+        )
 
     def segment_properties(self) -> SegmentProperties:
         """Masses (kg) and lengths (m) of the upper arm and forearm + hand, for M_cyl, with
