@@ -262,3 +262,22 @@ def test_a_stiffness_of_1e308_is_flagged_not_a_crash(tmp_path: Path, small_ds: x
     html = (out / "report.html").read_text(encoding="utf-8")
     assert "K too large: its ellipse overflows" in html
     assert (out / "figures" / "ellipses_line_x.png").stat().st_size > 10_000
+
+
+def test_a_model_file_is_named_by_its_sha256_in_the_results_and_the_report(tmp_path) -> None:
+    """Issue 22: the report says which .osim file it was and its SHA-256; a built-in model
+    name has none."""
+    import hashlib
+
+    from armimpedance.report.html import configuration_block
+    from armimpedance.sweep.dataset import model_file_sha256
+
+    f = tmp_path / "arm.osim"
+    f.write_bytes(b"<OpenSimDocument/>")
+    digest = hashlib.sha256(b"<OpenSimDocument/>").hexdigest()
+    assert model_file_sha256(str(f)) == digest
+    assert model_file_sha256("myoarm_r") == "" and model_file_sha256(str(tmp_path)) == ""
+    ds = xr.Dataset(attrs={"engine": "opensim 4.6", "model": str(f), "model_sha256": digest})
+    block = configuration_block(ds)
+    assert "model_sha256" in block and digest in block
+    assert "model_sha256" not in configuration_block(xr.Dataset(attrs={"model": "myoarm_r"}))

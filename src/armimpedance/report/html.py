@@ -210,11 +210,14 @@ def _failed_table(failed: dict[str, str]) -> str:
 
 def configuration_block(ds: xr.Dataset) -> str:
     """Engine, model, creation time, package versions and the config (TOML) as stored."""
-    rows = [[esc(k), esc(ds.attrs.get(k, ""))] for k in ("engine", "model", "created")]
+    keys = ("engine", "model", "model_sha256", "created")
+    rows = [
+        [esc(k), esc(ds.attrs.get(k, ""))] for k in keys if k != "model_sha256" or k in ds.attrs
+    ]
     try:
         versions = json.loads(ds.attrs["versions"])
         rows += [[esc(f"version: {k}"), esc(v)] for k, v in dict(versions).items()]
-    except (ValueError, TypeError):  # not a JSON object: show it as it is
+    except (KeyError, ValueError, TypeError):  # missing, or not a JSON object: shown as is
         rows.append(["versions", esc(ds.attrs.get("versions", ""))])
     return (
         table(["item", "value"], rows, left=2)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import tomllib
 from collections.abc import Sequence
 from datetime import UTC, datetime
 from importlib import metadata
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -45,6 +47,21 @@ def _muscle_stiffness_attrs(results: Sequence[Measurement]) -> dict[str, object]
         "muscle_stiffness_gamma": float(opt.gamma),
         "muscle_stiffness_tendon_strain": float(opt.tendon_strain),
     }
+
+
+def model_file_sha256(model: str) -> str:
+    """SHA-256 (hex) of the model file when ``model`` names one (a user's .osim), else ""."""
+    try:
+        path = Path(model)
+        if not path.is_file():
+            return ""
+        digest = hashlib.sha256()
+        with path.open("rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                digest.update(block)
+        return digest.hexdigest()
+    except (OSError, ValueError):  # unreadable now, or not a path at all
+        return ""
 
 
 def measurements_to_dataset(
@@ -149,6 +166,7 @@ def measurements_to_dataset(
             "created": datetime.now(UTC).isoformat(timespec="seconds"),
             "engine": engine,
             "model": model,
+            **({"model_sha256": sha} if (sha := model_file_sha256(model)) else {}),
             **_muscle_stiffness_attrs(results),
         },
     )
