@@ -40,6 +40,7 @@ def test_each_section_is_the_field_of_the_same_name() -> None:
         "run",
         "human",
         "sweep",
+        "cluster",
     }
 
 

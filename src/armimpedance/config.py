@@ -32,6 +32,7 @@ from pydantic import (
     model_validator,
 )
 
+from armimpedance.config_cluster import ClusterSection
 from armimpedance.config_sections import (  # noqa: F401 - re-exported
     CONDITIONS_CEILING,
     NAME_PATTERN,
@@ -120,6 +121,7 @@ class Config(_Section):
     run: RunSection = Field(default_factory=RunSection)
     human: HumanSection = Field(default_factory=HumanSection)
     sweep: SweepSection = Field(default_factory=SweepSection)
+    cluster: ClusterSection = Field(default_factory=ClusterSection)
 
     @model_validator(mode="after")
     def _stable_step(self) -> Config:

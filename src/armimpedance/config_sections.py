@@ -408,6 +408,12 @@ class SweepSection(_Section):
     task_unit: Literal["trial", "condition"] = Field(
         "trial", description="one dask task per trial, or per condition (execution)"
     )
+    store_writes: Literal["auto", "workers", "client"] = Field(
+        "auto", description="who writes condition files: auto, workers or client (execution)"
+    )
+    store_url: str = Field(
+        "", description="condition files elsewhere: shared path or fsspec URL (execution)"
+    )
     max_conditions: int = Field(
         100_000,
         ge=1,
@@ -416,6 +422,11 @@ class SweepSection(_Section):
     )
     grid: GridSection = Field(default_factory=GridSection)
     reflex: ReflexSection = Field(default_factory=ReflexSection)
+
+    @field_validator("store_url")
+    @classmethod
+    def _store_url(cls, v: str) -> str:
+        return v if v == "" else _printable(v, 4096)
 
     @field_validator("co_contraction")
     @classmethod

@@ -45,6 +45,16 @@ def sweep(
         int | None,
         typer.Option(help="local worker processes; 0 = one per core (not with --scheduler)"),
     ] = None,
+    cluster: Annotated[
+        str | None,
+        typer.Option(
+            help="start the workers as batch jobs: slurm or pbs (dask-jobqueue; the other "
+            "settings in [cluster])"
+        ),
+    ] = None,
+    jobs: Annotated[
+        int | None, typer.Option(help="batch jobs to start with --cluster (default [cluster] jobs)")
+    ] = None,
     engine: EngineOption = None,
     model: ModelOption = None,
     body_map: BodyMapOption = None,
@@ -55,15 +65,27 @@ def sweep(
     exit 0 if any was measured. The directory is locked while the sweep runs.
     """
     from armimpedance.report.maps import write_sweep_report
+    from armimpedance.report.store import read_sweep
     from armimpedance.report.writable import check_output_dir
-    from armimpedance.sweep.distributed import Sweep, write_sweep_outputs
+    from armimpedance.sweep.cluster import BATCH
+    from armimpedance.sweep.distributed import Sweep
     from armimpedance.sweep.network import check_connection, tls_files, tls_security
+    from armimpedance.sweep.outputs import write_streamed
 
-    if workers is not None and scheduler is not None:
+    if workers is not None and (scheduler is not None or cluster is not None):
         raise ConfigError(
-            "--workers is for a local cluster; with --scheduler the cluster's own workers "
-            "compute: drop one of the two"
+            "--workers is for a local cluster; with --scheduler or --cluster the cluster's own "
+            "workers compute: drop one of the two"
         )
+    if scheduler is not None and cluster is not None:
+        raise ConfigError("--scheduler and --cluster both name the workers: drop one of the two")
+    if cluster is not None and cluster not in BATCH:
+        raise ConfigError(
+            f"--cluster {cluster[:40]!r} is not one of {', '.join(BATCH)} (any other dask "
+            "cluster: --scheduler ADDRESS)"
+        )
+    if jobs is not None and not 1 <= jobs <= 10_000:
+        raise ConfigError(f"--jobs {jobs} is not in 1–10000")
     workers = workers or 0
     _check_workers(workers)
     check_output_dir(out_dir, dirs=("figures",))  # a linked figures/ refused before any work
@@ -72,7 +94,13 @@ def sweep(
         check_connection(scheduler, tls)  # before anything is written
     elif tls is not None:
         raise ConfigError("--tls-ca/--tls-cert/--tls-key need --scheduler tls://HOST:PORT")
-    with Sweep(_load(config_file, engine, model, body_map), out_dir) as plan:
+    cfg = _load(config_file, engine, model, body_map)
+    batch = cfg.cluster
+    if cluster is not None or jobs is not None:
+        if cluster is None and batch.kind == "none":
+            raise ConfigError("--jobs needs --cluster slurm|pbs (or [cluster] kind)")
+        batch = batch.model_copy(update={"kind": cluster or batch.kind, "jobs": jobs or batch.jobs})
+    with Sweep(cfg, out_dir) as plan:
         total, todo = len(plan.conditions), len(plan.todo)
         kept = f"{out_dir}/conditions: the same command resumes from them"
         if todo < total:
@@ -81,8 +109,12 @@ def sweep(
             warn(note)
         shown = len(plan.notes)
         if todo:  # reach the scheduler (or start the cluster) before any output
-            plan.connect(scheduler=scheduler, workers=workers, security=tls_security(tls))
+            plan.connect(
+                scheduler=scheduler, workers=workers, security=tls_security(tls), cluster=batch
+            )
         where = f" on {escape(scheduler)}" if scheduler else ""
+        if batch.kind != "none" and scheduler is None:
+            where = f" on {batch.jobs} {batch.kind} jobs of {batch.cores} cores"
         console.print(
             f"sweep {plan.id}: {total} conditions, {total - todo} already in "
             f"{escape(str(out_dir))}, {todo} to run{where}",
@@ -98,12 +130,14 @@ def sweep(
                     bar.update(task, advance=1, last=f"{label} {status}")
 
                 plan.run(progress=tick)
+        if plan.store_writes:
+            console.print(f"condition files written by the {plan.store_writes}", highlight=False)
         for label, msg in plan.errors().items():
             warn(f"{label}: {msg}")
-        flat = plan.flat()
+        paths = write_streamed(plan)
         for note in plan.notes[shown:]:
             warn(note)
-        write_sweep_outputs(flat, out_dir)
+        flat = read_sweep(paths["netcdf"])
         write_sweep_report(flat, out_dir)
     console.print(
         f"{flat.sizes['condition']} of {total} conditions measured "

@@ -14,6 +14,7 @@ import csv
 import os
 from collections.abc import Mapping
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 import pandas as pd
@@ -61,11 +62,19 @@ def write_csv(columns: Mapping[str, np.ndarray], path: str | os.PathLike[str]) -
     (alone, or together with the files it belongs with).
     """
     with open(path, "w", newline="", encoding="utf-8") as f:
-        writer = csv.writer(f, lineterminator="\n")
-        writer.writerow(columns)
-        for row in zip(*columns.values(), strict=True):
-            writer.writerow([_format(v) for v in row])
+        write_csv_rows(columns, f, header=True)
     return Path(path)
+
+
+def write_csv_rows(columns: Mapping[str, np.ndarray], f: TextIO, *, header: bool) -> None:
+    """Append ``columns``' rows (after their header, if ``header``) to the open text file
+    ``f`` (opened with ``newline=""``): a CSV written in parts is the one :func:`write_csv`
+    writes at once."""
+    writer = csv.writer(f, lineterminator="\n")
+    if header:
+        writer.writerow(columns)
+    for row in zip(*columns.values(), strict=True):
+        writer.writerow([_format(v) for v in row])
 
 
 def _add(found: dict[str, np.ndarray], column: str, values: np.ndarray) -> None:

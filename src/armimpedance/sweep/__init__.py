@@ -1,7 +1,7 @@
 """Running many conditions: the seed protocol, its results Dataset, and sweeps on dask.
 
 The package is also callable: ``armimpedance.sweep(config, out=…, scheduler=…)`` runs a sweep
-(see :func:`armimpedance.sweep.distributed.sweep`) and returns an ``xarray.Dataset`` with dims
+(see :func:`armimpedance.sweep.outputs.sweep`) and returns an ``xarray.Dataset`` with dims
 (posture, co_contraction, variant, row, col). Making the module callable, rather than binding
 a function of the same name in ``armimpedance``, keeps ``armimpedance.sweep.<name>`` working.
 """
@@ -18,7 +18,7 @@ from armimpedance.config import as_config
 from armimpedance.sweep.conditions import PRESETS, Condition, sweep_conditions
 from armimpedance.sweep.dataset import measurements_to_dataset
 from armimpedance.sweep.distributed import Sweep
-from armimpedance.sweep.distributed import sweep as run_sweep
+from armimpedance.sweep.outputs import sweep as run_sweep
 from armimpedance.sweep.postures import PostureSpec, parse_postures, seed_postures
 from armimpedance.sweep.runner import RunOutcome, outcome_dataset, run_postures
 
@@ -40,7 +40,7 @@ __all__ = [
 
 class _CallableModule(types.ModuleType):
     def __call__(self, config: Any = None, *args: Any, **kwargs: Any) -> xr.Dataset:
-        """Run a sweep: :func:`armimpedance.sweep.distributed.sweep`, ``config`` a Config, a
+        """Run a sweep: :func:`armimpedance.sweep.outputs.sweep`, ``config`` a Config, a
         TOML file's path, a mapping of sections or None (:func:`~armimpedance.config.as_config`)."""
         return run_sweep(as_config(config), *args, **kwargs)
 

@@ -1,16 +1,16 @@
-"""One finished condition's file: written atomically, read back only after its checks."""
+"""One finished condition's file: its bytes made once, stored atomically, read back only
+after its checks."""
 
 from __future__ import annotations
 
 import hashlib
 import io
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import xarray as xr
 
-from armimpedance.report.atomic import staged
-from armimpedance.report.checksums import sha256
+if TYPE_CHECKING:
+    from armimpedance.sweep.location import ConditionFiles
 
 #: Per-condition files are NetCDF-3 written by SciPy: 7 ms per condition against 160 ms with
 #: h5netcdf (38 variables), and the client writes them while the workers compute on the same
@@ -21,31 +21,36 @@ MAX_CONDITION_BYTES = 2**30
 _NETCDF3 = (b"CDF\x01", b"CDF\x02")
 
 
-def write_condition(path: Path, ds: xr.Dataset) -> tuple[str, int]:
-    """Write ``ds`` atomically to ``path``; its SHA-256 and size in bytes."""
-    with staged(path) as tmp:
-        ds.to_netcdf(tmp, engine=CONDITION_ENGINE)
-        digest, size = sha256(tmp), tmp.stat().st_size
-    return digest, size
+def condition_bytes(ds: xr.Dataset) -> bytes:
+    """The condition file of ``ds``: NetCDF-3 bytes (the same bits wherever they are made:
+    the client, or the worker that measured it)."""
+    return bytes(ds.to_netcdf(engine=CONDITION_ENGINE))
 
 
-def read_condition(path: Path, entry: dict[str, Any]) -> tuple[xr.Dataset | None, str]:
-    """The Dataset at ``path`` fully in memory and "", or None and what is wrong with the file
-    (not a regular file, not the size or SHA-256 of manifest ``entry``, not NetCDF-3, or not
-    readable)."""
-    problem = ""
-    data = b""
-    if path.is_symlink() or not path.is_file():
-        problem = "its file is missing or not a regular file"
-    else:
-        with path.open("rb") as f:
-            data = f.read(MAX_CONDITION_BYTES + 1)
-        if entry.get("bytes") is not None and len(data) != entry["bytes"]:
-            problem = f"its file has {len(data)} bytes, not the {entry['bytes']} written"
-        elif entry.get("sha256") not in (None, hashlib.sha256(data).hexdigest()):
-            problem = "its file changed after it was written (SHA-256 differs)"
-        elif not data.startswith(_NETCDF3):
-            problem = "its file is not a NetCDF-3 file"
+def check_condition_bytes(data: bytes, entry: dict[str, Any], *, parse: bool = True) -> str:
+    """ "" if ``data`` are the bytes manifest ``entry`` recorded (size, SHA-256, NetCDF-3),
+    else what is wrong with them."""
+    if len(data) > MAX_CONDITION_BYTES:
+        return f"its file is larger than {MAX_CONDITION_BYTES} bytes"
+    if entry.get("bytes") is not None and len(data) != entry["bytes"]:
+        return f"its file has {len(data)} bytes, not the {entry['bytes']} written (truncated?)"
+    if entry.get("sha256") not in (None, hashlib.sha256(data).hexdigest()):
+        return "its file changed after it was written (SHA-256 differs)"
+    if parse and not data.startswith(_NETCDF3):
+        return "its file is not a NetCDF-3 file"
+    return ""
+
+
+def read_condition(
+    files: ConditionFiles, rel: str, entry: dict[str, Any]
+) -> tuple[xr.Dataset | None, str]:
+    """The Dataset of the file ``rel`` in ``files`` fully in memory and "", or None and what is
+    wrong with the file (not a regular file, not the size or SHA-256 of manifest ``entry``,
+    not NetCDF-3, or not readable)."""
+    data = files.read(rel, MAX_CONDITION_BYTES)
+    if data is None:
+        return None, "its file is missing or not a regular file"
+    problem = check_condition_bytes(data, entry)
     if not problem:
         try:
             with xr.open_dataset(

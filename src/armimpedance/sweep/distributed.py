@@ -20,30 +20,28 @@ computed into by one process at a time (its lock).
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import json
-import logging
 import os
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import xarray as xr
 
 from armimpedance import errors as error_types
-from armimpedance.config import Config, as_config, config_to_toml
+from armimpedance.config import Config, config_to_toml
+from armimpedance.config_cluster import ClusterSection
 from armimpedance.errors import ComputationError, ConfigError, StoreError
-from armimpedance.report.atomic import staged
-from armimpedance.report.store import NETCDF_ENGINE
-from armimpedance.report.table import flat_columns, write_csv
 from armimpedance.report.writable import check_output_dir
 from armimpedance.sweep.applied import check_engine
+from armimpedance.sweep.cluster import batch_cluster, local_cluster, reach_scheduler
 from armimpedance.sweep.combine import combine, failures_attr, to_axes
 from armimpedance.sweep.conditions import Condition, sweep_conditions
 from armimpedance.sweep.dataset import package_versions
-from armimpedance.sweep.network import (
-    local_cluster_kwargs,
-    parse_scheduler_address,
-)
+from armimpedance.sweep.delivery import Sink, choose_mode, delivered
+from armimpedance.sweep.location import condition_files
+from armimpedance.sweep.network import parse_scheduler_address
 from armimpedance.sweep.runner import default_workers
 from armimpedance.sweep.store import CONDITIONS_DIR, CONFIG, MANIFEST, SweepStore, sweep_id
 from armimpedance.sweep.task import (
@@ -54,7 +52,7 @@ from armimpedance.sweep.task import (
     settle_condition,
 )
 
-#: Files written beside the store when a sweep ends.
+#: Files written beside the store when a sweep ends (:mod:`armimpedance.sweep.outputs`).
 FLAT_NETCDF = "sweep.nc"
 FLAT_CSV = "sweep.csv"
 
@@ -98,9 +96,12 @@ class Sweep:
         self.conditions: list[Condition] = sweep_conditions(config)
         check_engine(config, self.conditions)
         self.id = sweep_id(config)
+        files = condition_files(config.sweep.store_url, out, self.id)  # a driver is installed
         self.store: SweepStore | None = None
         if out is not None:
-            self.store = SweepStore.open(out, config, self.conditions)
+            self.store = SweepStore.open(out, config, self.conditions, files)
+        #: Who wrote the condition files of the last run: "workers" or "client" ("" before).
+        self.store_writes = ""
         self.todo = self.store.todo(self.conditions) if self.store else list(self.conditions)
         self._memory: dict[str, xr.Dataset] = {}
         self._errors: dict[str, str] = {}
@@ -179,50 +180,34 @@ class Sweep:
                 self._unlock()
 
     def connect(
-        self, *, scheduler: str | None = None, workers: int = 0, security: Any = None
+        self,
+        *,
+        scheduler: str | None = None,
+        workers: int = 0,
+        security: Any = None,
+        cluster: ClusterSection | None = None,
     ) -> None:
-        """Reach the scheduler at ``scheduler`` (or start the local cluster) for :meth:`run`.
+        """Reach the scheduler at ``scheduler``, start the batch jobs of ``cluster`` (default
+        the config's ``[cluster]``; kind "none": none), or start the local cluster.
 
         Raises :class:`ConfigError` in one line if the scheduler cannot be reached within
-        dask's ``distributed.comm.timeouts.connect``; nothing has been written then.
+        dask's ``distributed.comm.timeouts.connect``, or the batch system cannot be used;
+        nothing has been written then.
         """
-        import dask  # here, not at import: `import armimpedance` stays light
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client
 
         if self._client is not None:
             return
         retries = self.config.sweep.retries
+        batch = cluster if cluster is not None else self.config.cluster
         if scheduler:
-            address = str(parse_scheduler_address(scheduler))
-            timeout = dask.config.get("distributed.comm.timeouts.connect")
-            try:
-                self._client = Client(
-                    address, timeout=timeout, set_as_default=False, security=security
-                )
-            except Exception as exc:  # OSError, TimeoutError, ssl errors, dask's ValueErrors
-                raise ConfigError(
-                    f"cannot reach the dask scheduler at {address}: {type(exc).__name__}: {exc}"
-                ) from exc
+            self._client = reach_scheduler(scheduler, security)
             return
-        n = max(1, min(workers if workers > 0 else default_workers(), len(self.todo)))
-        # A worker that dies mid-task counts against the task: twice (retries = 1) and the
-        # scheduler gives up on it (KilledWorker), which is recorded below. Saturation 1.0
-        # gives each one-thread worker one task at a time: with dask's default (1.1) a
-        # second task waits on the worker, and a crash counted against it as well.
-        settings = {
-            "distributed.scheduler.allowed-failures": retries,
-            "distributed.scheduler.worker-saturation": 1.0,
-        }
-        with dask.config.set(settings):
-            self._cluster = LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                # dask's "Compute Failed … Traceback" of a task that raised: the error is
-                # recorded per condition instead.
-                silence_logs=logging.CRITICAL,
-                **local_cluster_kwargs(),
-            )
+        if batch.kind != "none":
+            self._cluster = batch_cluster(batch, retries)
+        else:
+            n = max(1, min(workers if workers > 0 else default_workers(), len(self.todo)))
+            self._cluster = local_cluster(n, retries)
         self._client = Client(self._cluster, set_as_default=False)
 
     def disconnect(self) -> None:
@@ -238,16 +223,28 @@ class Sweep:
 
         client = self._client
         assert client is not None
-        if self.store is not None and not self.store.exists:
-            self.store.create(self.config)  # only now that the scheduler is reached
-            self._lock()
-        futures = {self._submit(client, c, task): c for c in self.todo}
-        for fut in as_completed(futures, loop=client.loop):
-            cond = futures[fut]
-            status = self._collect(fut, cond)
-            fut.release()
+        sink = None
+        if self.store is not None:
+            if not self.store.exists:
+                self.store.create(self.config)  # only now that the scheduler is reached
+                self._lock()
+            writes, note = choose_mode(client, self.store.files, self.config.sweep.store_writes)
+            self.store_writes = "workers" if writes else "client"
+            if note:
+                self.notes.append(note)
+            sink = Sink(self.store.files, writes)
+        futures = {self._submit(client, c, task, sink): c for c in self.todo}
+        batches = as_completed(futures, loop=client.loop).batches()
+        for batch in batches:  # what arrived together is journalled with one fsync
+            ended = []
+            with self.store.batch() if self.store else contextlib.nullcontext():
+                for fut in batch:
+                    cond = futures.pop(fut)
+                    ended.append((cond.label, self._collect(fut, cond)))
+                    fut.release()
             if progress:
-                progress(cond.label, status)
+                for label, status in ended:
+                    progress(label, status)
 
     def _collect(self, fut: Any, cond: Condition) -> str:
         """Record one finished future; whatever goes wrong is that condition's failure."""
@@ -261,11 +258,14 @@ class Sweep:
         self._fail(cond.label, message)
         return "failed"
 
-    def _submit(self, client: Any, cond: Condition, task: Task) -> Any:
-        """Submit one condition; return the future of its ConditionOutcome."""
+    def _submit(self, client: Any, cond: Condition, task: Task, sink: Sink | None) -> Any:
+        """Submit one condition; return the future of its ConditionOutcome (stored on the
+        worker as ``sink`` says, when there is a store)."""
         cfg, key, retries = self.config, f"{self.id}-{cond.label}", self.config.sweep.retries
         if cfg.sweep.task_unit == "condition" or task is not run_condition:
-            return client.submit(task, cond, cfg, key=key, retries=retries)
+            if sink is None:
+                return client.submit(task, cond, cfg, key=key, retries=retries)
+            return client.submit(delivered, task, sink, cond, cfg, key=key, retries=retries)
         # settle → one task per trial → finish. Later stages rank higher, so that started
         # conditions finish (and are stored) before new ones settle.
         settled = client.submit(settle_condition, cond, cfg, key=f"{key}-settle", retries=retries)
@@ -275,22 +275,30 @@ class Sweep:
             )
             for i in range(cfg.protocol.n_directions + 1)
         ]
-        return client.submit(
-            finish_condition, settled, cfg, *trials, key=key, retries=retries, priority=2
-        )
+        last = (finish_condition,) if sink is None else (delivered, finish_condition, sink)
+        return client.submit(*last, settled, cfg, *trials, key=key, retries=retries, priority=2)
 
     def _record(self, outcome: ConditionOutcome) -> str:
-        if outcome.status == "done" and outcome.dataset is not None:
-            if self.store:
-                self.store.write_done(
-                    outcome.label, outcome.dataset, outcome.seconds, outcome.cpu_seconds
-                )
+        label, store = outcome.label, self.store
+        if outcome.status != "done":
+            if store:
+                store.write_outcome(label, outcome.status, outcome.error, outcome.seconds)
             else:
-                self._memory[outcome.label] = outcome.dataset
-        elif self.store:
-            self.store.write_outcome(outcome.label, outcome.status, outcome.error, outcome.seconds)
+                self._errors[label] = f"{outcome.status}: {outcome.error}"
+            return outcome.status
+        times = (outcome.seconds, outcome.cpu_seconds)
+        if store is None and outcome.dataset is not None:
+            self._memory[label] = outcome.dataset
+        elif store is not None and outcome.written:  # the worker wrote the file
+            store.record_file(label, outcome.sha256, outcome.size, *times)
+        elif store is not None and outcome.payload is not None:
+            if outcome.sha256 and hashlib.sha256(outcome.payload).hexdigest() != outcome.sha256:
+                raise StoreError(f"condition {label}: its bytes changed on their way here")
+            store.write_file(label, outcome.payload, *times)
+        elif store is not None and outcome.dataset is not None:
+            store.write_done(label, outcome.dataset, *times)
         else:
-            self._errors[outcome.label] = f"{outcome.status}: {outcome.error}"
+            raise StoreError(f"condition {label}: the worker sent neither a file nor its record")
         return outcome.status
 
     def _fail(self, label: str, message: str) -> None:
@@ -322,73 +330,32 @@ class Sweep:
         else:
             parts = [self._memory[c.label] for c in self.conditions if c.label in self._memory]
         if not parts:
-            errors = self.errors()
-            # every condition refused for its input (out of reach, …): exit 2; else 1, as `run`
-            # (a diverged simulation or an untrustworthy fit is a computation, even skipped)
-            input_only = errors and all(_input_error(v) for v in errors.values())
-            raise (ConfigError if input_only else ComputationError)(
-                "no condition of the sweep could be measured: "
-                + "; ".join(f"{k}: {v}" for k, v in list(errors.items())[:3])
-            )
-        attrs = {
+            self.nothing_measured()
+        return combine(parts, attrs=self.flat_attrs(str(parts[0].attrs.get("engine", ""))))
+
+    def nothing_measured(self) -> None:
+        """Raise the error of a sweep that measured no condition: :class:`ConfigError` (exit
+        2) if every condition was refused for its input, else :class:`ComputationError`."""
+        errors = self.errors()
+        # every condition refused for its input (out of reach, …): exit 2; else 1, as `run`
+        # (a diverged simulation or an untrustworthy fit is a computation, even skipped)
+        input_only = errors and all(_input_error(v) for v in errors.values())
+        raise (ConfigError if input_only else ComputationError)(
+            "no condition of the sweep could be measured: "
+            + "; ".join(f"{k}: {v}" for k, v in list(errors.items())[:3])
+        )
+
+    def flat_attrs(self, engine: str) -> dict[str, str]:
+        """The attributes of the combined Dataset (``engine``: the measuring engine's name)."""
+        return {
             "config": config_to_toml(self.config),
             "sweep_id": self.id,
             "versions": json.dumps(package_versions(), sort_keys=True),
-            "engine": str(parts[0].attrs.get("engine", "")),
+            "engine": engine,
             "model": self.config.engine.model,
             "failed": failures_attr(self.errors()),
         }
-        return combine(parts, attrs=attrs)
 
     def result(self) -> xr.Dataset:
         """The finished conditions on the axes (posture, co_contraction, variant, row, col)."""
         return to_axes(self.flat(), self.conditions)
-
-
-def write_sweep_outputs(flat: xr.Dataset, out: str | os.PathLike[str]) -> dict[str, Path]:
-    """Write the derived ``sweep.nc`` and ``sweep.csv`` (atomically) beside the store."""
-    root = Path(out)
-    paths = {"netcdf": root / FLAT_NETCDF, "csv": root / FLAT_CSV}
-    with staged(paths["netcdf"]) as tmp:
-        flat.to_netcdf(tmp, engine=NETCDF_ENGINE)
-    with staged(paths["csv"]) as tmp:
-        write_csv(flat_columns(flat), tmp)
-    return paths
-
-
-def sweep(
-    config: Config | str | os.PathLike[str] | None = None,
-    *,
-    out: str | os.PathLike[str] | None = None,
-    scheduler: str | None = None,
-    workers: int = 0,
-    report: bool = True,
-    security: Any = None,
-) -> xr.Dataset:
-    """Run a sweep and return it as an ``xarray.Dataset`` on the condition axes.
-
-    Args:
-        config: a :class:`~armimpedance.config.Config`, a TOML file, or None for defaults.
-        out: sweep directory; given, finished conditions are stored there as they end, a rerun
-            skips them, and ``sweep.nc``, ``sweep.csv`` and ``report.html`` are written at the
-            end (with ``report``). None keeps everything in memory.
-        scheduler: address of a running dask scheduler; None starts a local cluster
-            (loopback only, no dashboard).
-        workers: local worker processes, 0 = one per core.
-        security: ``distributed.security.Security`` for a ``tls://`` scheduler.
-
-    Returns:
-        dims (``posture``, ``co_contraction``, ``variant``, ``row``, ``col``): fitted K, B, M,
-        references, CIs, fit quality; NaN for skipped or failed conditions (listed in
-        ``attrs["failed"]``).
-    """
-    with Sweep(as_config(config), out) as plan:
-        plan.run(scheduler=scheduler, workers=workers, security=security)
-        flat = plan.flat()
-        if out is not None:
-            write_sweep_outputs(flat, out)
-            if report:
-                from armimpedance.report.maps import write_sweep_report
-
-                write_sweep_report(flat, out)
-    return to_axes(flat, plan.conditions)

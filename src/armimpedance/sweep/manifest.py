@@ -42,7 +42,8 @@ _LABEL = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,199}")
 _EXECUTION_KEYS: dict[str, Any] = {
     "run": True,
     "human": True,
-    "sweep": {"retries", "task_unit", "max_conditions"},
+    "sweep": {"retries", "task_unit", "max_conditions", "store_writes", "store_url"},
+    "cluster": True,
 }
 
 

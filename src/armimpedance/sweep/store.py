@@ -27,6 +27,7 @@ files of a killed run are removed by the next run, which holds the lock. Everyth
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 from collections.abc import Iterator
@@ -44,10 +45,13 @@ from armimpedance.report.checksums import sha256
 from armimpedance.sweep.condition_file import (
     CONDITION_ENGINE,
     MAX_CONDITION_BYTES,
+    check_condition_bytes,
+    condition_bytes,
     read_condition,
-    write_condition,
 )
 from armimpedance.sweep.conditions import Condition
+from armimpedance.sweep.journal import Journal
+from armimpedance.sweep.location import ConditionFiles
 from armimpedance.sweep.lock import LOCK, DirectoryLock
 from armimpedance.sweep.manifest import (
     CONDITIONS_DIR,
@@ -58,7 +62,6 @@ from armimpedance.sweep.manifest import (
     MANIFEST,
     MAX_MANIFEST_BYTES,
     STATUSES,
-    _Record,
     read_json_bytes,
     sweep_id,
     sweep_identity,
@@ -117,14 +120,23 @@ class SweepStore:
     nothing; :meth:`create` makes a new one. Every change is made under :meth:`lock`.
     """
 
-    def __init__(self, root: Path, manifest: dict[str, Any], *, exists: bool) -> None:
+    def __init__(
+        self,
+        root: Path,
+        manifest: dict[str, Any],
+        *,
+        exists: bool,
+        files: ConditionFiles | None = None,
+    ) -> None:
         self.root = root
         self.manifest = manifest
         self.exists = exists
+        #: Where the condition files are (default: ``root``; ``[sweep] store_url``).
+        self.files = files or ConditionFiles(path=str(root))
         #: Conditions whose stored file was found truncated, changed or missing: the reason.
         self.problems: dict[str, str] = {}
         self._seen: dict[str, _Seen] = {}
-        self._journalled = 0
+        self.journal = Journal(root / JOURNAL)
         self._lock: DirectoryLock | None = None
         self._synced = False  # re-read from disk since the lock was taken
         #: Stale temporary files removed when the lock was taken.
@@ -133,9 +145,14 @@ class SweepStore:
     # ------------------------------------------------------------------ opening
     @classmethod
     def open(
-        cls, root: str | os.PathLike[str], cfg: Config, conditions: list[Condition]
+        cls,
+        root: str | os.PathLike[str],
+        cfg: Config,
+        conditions: list[Condition],
+        files: ConditionFiles | None = None,
     ) -> SweepStore:
-        """The store at ``root`` for ``cfg`` and its ``conditions`` (nothing is written).
+        """The store at ``root`` for ``cfg`` and its ``conditions`` (nothing is written);
+        ``files``: where its condition files are (default ``root``).
 
         Raises :class:`ConfigError` if ``root`` holds another sweep, or files but no manifest,
         and :class:`StoreError` if its manifest or journal is not what the package writes.
@@ -152,7 +169,7 @@ class SweepStore:
                     f"configuration (differs in: {', '.join(keys[:8]) or 'unknown keys'}); "
                     "use another --out directory (results are never mixed)"
                 )
-            store = cls(path, manifest, exists=True)
+            store = cls(path, manifest, exists=True, files=files)
             store._check_layout()
             store._replay()
             store._add_missing(conditions)
@@ -170,7 +187,7 @@ class SweepStore:
             "order": [],
             "conditions": {},
         }
-        store = cls(path, manifest, exists=False)
+        store = cls(path, manifest, exists=False, files=files)
         store._add_missing(conditions)
         return store
 
@@ -180,6 +197,7 @@ class SweepStore:
         if self.exists:
             return
         (self.root / CONDITIONS_DIR).mkdir(parents=True, exist_ok=True)
+        self.files.make_dirs(CONDITIONS_DIR)
         self._lock = DirectoryLock(self.root).acquire()
         if not (self.root / MANIFEST).exists():
             write_bytes(self.root / CONFIG, config_to_toml(cfg).encode("utf-8"))
@@ -260,7 +278,12 @@ class SweepStore:
     def verify(self, label: str) -> str:
         """ "" if the finished file of ``label`` is the one recorded, else what is wrong."""
         entry = self.manifest["conditions"][label]
-        path = self.root / _relative(label)
+        if not self.files.local:  # an object store: its bytes are read and checked
+            data = self.files.read(_relative(label), MAX_CONDITION_BYTES)
+            if data is None:
+                return "its file is missing"
+            return check_condition_bytes(data, entry, parse=False)
+        path = self.files.local_path(_relative(label))
         try:
             st = path.lstat()
         except FileNotFoundError:
@@ -298,25 +321,34 @@ class SweepStore:
     # ------------------------------------------------------------------ writing
     def write_done(
         self, label: str, ds: xr.Dataset, seconds: float, cpu_seconds: float = 0.0
-    ) -> Path:
+    ) -> None:
         """Store a finished condition's Dataset, then record it done with its size and SHA-256.
 
         ``seconds`` and ``cpu_seconds``: the worker's wall and CPU time for it, s.
         """
-        rel = _relative(label)
-        path = self.root / rel
-        digest, size = write_condition(path, ds)
+        self.write_file(label, condition_bytes(ds), seconds, cpu_seconds)
+
+    def write_file(self, label: str, data: bytes, seconds: float, cpu_seconds: float = 0.0) -> None:
+        """Store a finished condition's file (its NetCDF bytes, made by a worker in the
+        client-writes mode) atomically, then record it done with its size and SHA-256."""
+        self.files.write(_relative(label), data)
+        self.record_file(label, hashlib.sha256(data).hexdigest(), len(data), seconds, cpu_seconds)
+
+    def record_file(
+        self, label: str, digest: str, size: int, seconds: float, cpu_seconds: float = 0.0
+    ) -> None:
+        """Record done a condition whose file a worker wrote (the workers-write mode): its
+        SHA-256 and size, checked whenever the file is read."""
         self._set(
             label,
             status="done",
-            file=rel,
+            file=_relative(label),
             error="",
             seconds=seconds,
             cpu_seconds=cpu_seconds,
             bytes=size,
             sha256=digest,
         )
-        return path
 
     def write_outcome(self, label: str, status: str, error: str, seconds: float = 0.0) -> None:
         """Record a skipped or failed condition with its error message."""
@@ -327,13 +359,19 @@ class SweepStore:
         self._seen.pop(label, None)
         if not self.exists:
             return
-        record = json.dumps({"label": label, **fields}, separators=(",", ":"))
-        with open(self.root / JOURNAL, "a", encoding="utf-8") as f:
-            f.write(record + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-        self._journalled += 1
-        if self._journalled >= max(1, int(len(self.manifest["order"]) * COMPACT_FRACTION)):
+        self.journal.append({"label": label, **fields})
+        if not self.journal.batching:
+            self._compact()
+
+    @contextlib.contextmanager
+    def batch(self) -> Iterator[None]:
+        """``with store.batch():`` record the conditions inside with one journal fsync."""
+        with self.journal.batch():
+            yield
+        self._compact()
+
+    def _compact(self) -> None:
+        if self.journal.count >= max(1, int(len(self.manifest["order"]) * COMPACT_FRACTION)):
             self.flush()
 
     def flush(self) -> None:
@@ -341,9 +379,7 @@ class SweepStore:
         if not self.exists:
             return
         self._write_manifest()
-        with contextlib.suppress(FileNotFoundError):
-            (self.root / JOURNAL).unlink()
-        self._journalled = 0
+        self.journal.clear()
 
     def _write_manifest(self) -> None:
         text = json.dumps(self.manifest, indent=1, sort_keys=False)
@@ -352,20 +388,7 @@ class SweepStore:
     def _replay(self) -> None:
         """Apply the journal's records to the manifest (a torn or foreign line is skipped, its
         condition then runs again)."""
-        path = self.root / JOURNAL
-        self._journalled = 0
-        if not (path.exists() or path.is_symlink()):
-            return
-        known = self.manifest["conditions"]
-        for line in _read_json_bytes(path).decode("utf-8", "replace").splitlines():
-            try:
-                record = _Record.model_validate(json.loads(line)).model_dump(exclude_unset=True)
-            except (ValueError, RecursionError):
-                continue  # the last line of a killed run, or not ours
-            label = record["label"]
-            if label in known and record.get("file") in (None, _relative(label)):
-                known[label].update(record)
-                self._journalled += 1
+        self.journal.replay(self.manifest["conditions"], _read_json_bytes)
 
     # ------------------------------------------------------------------ reading
     def load(self, label: str) -> xr.Dataset:
@@ -373,7 +396,7 @@ class SweepStore:
         size and SHA-256 were checked. Raises :class:`StoreError` if they are not the ones
         recorded (the condition is then marked for recomputation, :attr:`problems`)."""
         entry = self.manifest["conditions"][label]
-        ds, problem = read_condition(self.root / _relative(label), entry)
+        ds, problem = read_condition(self.files, _relative(label), entry)
         if ds is not None:
             return ds
         self.problems[label] = problem

@@ -58,7 +58,10 @@ class ConditionOutcome:
     ``status`` is "done" or "skipped" (the condition cannot be measured: out of reach, not
     holdable, not at rest — deterministic, so a rerun would fail again); ``seconds`` and
     ``cpu_seconds`` are the wall and CPU time on the worker, s (CPU below wall: the core was
-    shared); ``pid`` the worker process.
+    shared); ``pid`` the worker process. Once stored on the worker
+    (:func:`~armimpedance.sweep.delivery.delivered`) it holds no Dataset but the file's
+    ``sha256`` and ``size`` (bytes), and either the file's bytes (``payload``, for the client
+    to write) or ``written`` = True (the worker wrote it).
     """
 
     label: str
@@ -68,6 +71,10 @@ class ConditionOutcome:
     seconds: float
     cpu_seconds: float
     pid: int
+    payload: bytes | None = None
+    sha256: str = ""
+    size: int = 0
+    written: bool = False
 
 
 def run_condition(cond: Condition, cfg: Config) -> ConditionOutcome:

@@ -1,0 +1,163 @@
+"""A finished sweep's derived files, streamed: ``sweep.nc`` and ``sweep.csv`` from the
+condition files, in memory bounded whatever the number of conditions.
+
+The condition files are read :data:`CHUNK` at a time, each checked (size, SHA-256) as it is
+read (:meth:`~armimpedance.sweep.store.SweepStore.load`); each chunk is combined as the
+in-memory path combines everything (:func:`~armimpedance.sweep.combine.combine`) and appended:
+the first chunk is written by xarray with ``condition`` an unlimited dimension (HDF5-chunked
+along it), the next ones by h5netcdf, which grows that dimension and fills the new rows; the
+CSV gets the chunk's rows. The result is the file the in-memory path writes (tested:
+identical Datasets read back). NetCDF only: Zarr is not installed with the package.
+
+The report's maps are drawn from ``sweep.nc`` as read back (:func:`sweep`, the command line).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import xarray as xr
+
+from armimpedance.config import Config, as_config
+from armimpedance.errors import StoreError
+from armimpedance.report.atomic import staged
+from armimpedance.report.store import NETCDF_ENGINE
+from armimpedance.report.table import flat_columns, write_csv_rows
+from armimpedance.sweep.combine import combine, failures_attr, to_axes
+from armimpedance.sweep.distributed import FLAT_CSV, FLAT_NETCDF, Sweep
+
+#: Condition files read and appended at a time (≈ 12 kB each in memory).
+CHUNK = 512
+
+
+def _along(var: xr.Variable) -> bool:
+    return bool(var.dims) and var.dims[0] == "condition"
+
+
+def _first(flat: xr.Dataset, path: Path) -> None:
+    encoding = {
+        name: {"chunksizes": (CHUNK, *var.shape[1:])}
+        for name, var in flat.variables.items()
+        if _along(var)
+    }
+    flat.to_netcdf(path, engine=NETCDF_ENGINE, unlimited_dims=["condition"], encoding=encoding)
+
+
+def _append(f: Any, flat: xr.Dataset, first: xr.Dataset) -> None:
+    """Append the rows of ``flat`` to the open h5netcdf file ``f`` (written from ``first``)."""
+    along = {n for n, v in first.variables.items() if _along(v)}
+    names = {n for n, v in flat.variables.items() if _along(v)}
+    if names != along:
+        raise StoreError(
+            "the condition files do not hold the same variables (e.g. "
+            f"{sorted(names ^ along)[:4]}); they were written by different versions: "
+            "rerun the sweep in a new --out directory"
+        )
+    for name, var in flat.variables.items():
+        if name not in along and not var.equals(first.variables[name]):
+            raise StoreError(
+                f"the condition files disagree on {name!r}, which is the same for every "
+                "condition; rerun the sweep in a new --out directory"
+            )
+    n0 = f.dimensions["condition"].size
+    f.resize_dimension("condition", n0 + flat.sizes["condition"])
+    for name in along:
+        values = flat.variables[name].values
+        if values.dtype.kind == "U":  # stored as variable-length text
+            values = values.astype(object)
+        f.variables[name][n0:] = values
+
+
+def write_streamed(plan: Sweep, *, chunk: int = CHUNK) -> dict[str, Path]:
+    """Write ``sweep.nc`` and ``sweep.csv`` of ``plan``'s store (atomically) by streaming its
+    finished condition files; return their paths. A file that fails its checks is left out,
+    marked failed for the next run and named in ``plan.notes``; with none left,
+    :meth:`~armimpedance.sweep.distributed.Sweep.nothing_measured` raises."""
+    import h5netcdf
+
+    store = plan.store
+    assert store is not None
+    root = store.root
+    paths = {"netcdf": root / FLAT_NETCDF, "csv": root / FLAT_CSV}
+    labels = store.done_labels()
+    first: xr.Dataset | None = None
+    header: list[str] = []
+    with staged(paths["netcdf"]) as nc, staged(paths["csv"]) as csv_path:
+        with open(csv_path, "w", newline="", encoding="utf-8") as text:
+            for i in range(0, len(labels), chunk):
+                parts = []
+                for label in labels[i : i + chunk]:
+                    try:
+                        parts.append(store.load(label))
+                    except StoreError:
+                        plan.notes.append(
+                            f"{label}: {store.problems[label]}; left out, rerun to recompute it"
+                        )
+                if not parts:
+                    continue
+                engine = str(parts[0].attrs.get("engine", ""))
+                flat = combine(parts, attrs=plan.flat_attrs(engine) if first is None else {})
+                del parts
+                columns = flat_columns(flat)
+                opening = first is None
+                if first is None:
+                    _first(flat, nc)
+                    first, header = flat.isel(condition=slice(0, 0)), list(columns)
+                else:
+                    if list(columns) != header:
+                        raise StoreError("the condition files do not give the same CSV columns")
+                    with h5netcdf.File(nc, "a") as f:
+                        _append(f, flat, first)
+                write_csv_rows(columns, text, header=opening)
+            if first is None:
+                plan.nothing_measured()
+        with h5netcdf.File(nc, "a") as f:  # files found changed while streaming
+            f.attrs["failed"] = failures_attr(plan.errors())
+    return paths
+
+
+def sweep(
+    config: Config | str | os.PathLike[str] | None = None,
+    *,
+    out: str | os.PathLike[str] | None = None,
+    scheduler: str | None = None,
+    workers: int = 0,
+    report: bool = True,
+    security: Any = None,
+) -> xr.Dataset:
+    """Run a sweep and return it as an ``xarray.Dataset`` on the condition axes.
+
+    Args:
+        config: a :class:`~armimpedance.config.Config`, a TOML file, or None for defaults.
+        out: sweep directory; given, finished conditions are stored there as they end, a rerun
+            skips them, and ``sweep.nc``, ``sweep.csv`` (streamed) and ``report.html`` (drawn
+            from ``sweep.nc``) are written at the end (with ``report``). None keeps everything
+            in memory.
+        scheduler: address of a running dask scheduler; None starts a local cluster
+            (loopback only, no dashboard), or the batch jobs of the config's ``[cluster]``.
+        workers: local worker processes, 0 = one per core.
+        security: ``distributed.security.Security`` for a ``tls://`` scheduler.
+
+    Returns:
+        dims (``posture``, ``co_contraction``, ``variant``, ``row``, ``col``): fitted K, B, M,
+        references, CIs, fit quality; NaN for skipped or failed conditions (listed in
+        ``attrs["failed"]``).
+    """
+    from armimpedance.report.store import read_sweep
+
+    with Sweep(as_config(config), out) as plan:
+        plan.run(scheduler=scheduler, workers=workers, security=security)
+        if out is None:
+            flat = plan.flat()
+        else:
+            flat = read_sweep(write_streamed(plan)["netcdf"])
+            if report:
+                from armimpedance.report.maps import write_sweep_report
+
+                write_sweep_report(flat, out)
+    return to_axes(flat, plan.conditions)
+
+
+__all__ = ["CHUNK", "FLAT_CSV", "FLAT_NETCDF", "sweep", "write_streamed"]
