@@ -42,6 +42,7 @@ QUICK = {
     "bench_opensim_contact.py": ["--quick"],
     "bench_posture.py": ["--quick"],
     "bench_protocol.py": ["--quick"],
+    "bench_scale.py": ["--quick"],
     "bench_store.py": ["20"],  # the sizes to record
     "bench_sweep.py": ["--quick"],
     "bench_validation.py": ["--quick"],

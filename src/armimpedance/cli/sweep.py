@@ -129,7 +129,7 @@ def sweep(
                     keep(kept)  # the store has recorded the condition
                     bar.update(task, advance=1, last=f"{label} {status}")
 
-                plan.run(progress=tick)
+                plan.run(progress=tick, combine=False)
         if plan.store_writes:
             console.print(f"condition files written by the {plan.store_writes}", highlight=False)
         for label, msg in plan.errors().items():

@@ -104,7 +104,8 @@ def batch_cluster(section: ClusterSection, retries: int, *, start: bool = True) 
         "walltime": section.walltime,
         "job_extra_directives": list(section.job_extra_directives),
         "job_script_prologue": list(section.job_script_prologue),
-        "scheduler_options": {"dashboard": False},
+        # no dashboard pages, and the scheduler's HTTP server (health, metrics) on loopback
+        "scheduler_options": {"dashboard": False, "dashboard_address": "127.0.0.1:0"},
         "silence_logs": "critical",
     }
     for key in ("queue", "account", "interface"):

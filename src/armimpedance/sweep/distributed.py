@@ -21,6 +21,7 @@ computed into by one process at a time (its lock).
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import os
@@ -153,8 +154,11 @@ class Sweep:
         progress: Progress | None = None,
         task: Task = run_condition,
         security: Any = None,
-    ) -> xr.Dataset:
-        """Run what is left, then return the finished conditions on the condition axes.
+        combine: bool = True,
+    ) -> xr.Dataset | None:
+        """Run what is left, then return the finished conditions on the condition axes (with
+        ``combine``; without, nothing is read back: the command line streams them instead,
+        :func:`~armimpedance.sweep.outputs.write_streamed`).
 
         ``workers`` ≤ 0: one local worker process per core; ignored with ``scheduler``.
         ``security``: a ``distributed.security.Security`` for a ``tls://`` scheduler
@@ -172,7 +176,7 @@ class Sweep:
                 if own:
                     self.connect(scheduler=scheduler, workers=workers, security=security)
                 self._execute(progress, task)
-            return self.result()
+            return self.result() if combine else None
         finally:
             if own:
                 self.disconnect()
@@ -233,24 +237,27 @@ class Sweep:
             if note:
                 self.notes.append(note)
             sink = Sink(self.store.files, writes)
-        futures = {self._submit(client, c, task, sink): c for c in self.todo}
-        batches = as_completed(futures, loop=client.loop).batches()
-        for batch in batches:  # what arrived together is journalled with one fsync
+        futures = self._submit_all(client, task, sink)
+        # Results come with their futures (fetched by the client's event loop, not one
+        # round trip each); what arrived together is journalled with one fsync.
+        arrived = as_completed(futures, loop=client.loop, with_results=True, raise_errors=False)
+        for batch in arrived.batches():
             ended = []
             with self.store.batch() if self.store else contextlib.nullcontext():
-                for fut in batch:
+                for fut, result in batch:
                     cond = futures.pop(fut)
-                    ended.append((cond.label, self._collect(fut, cond)))
+                    ended.append((cond.label, self._collect(fut, result, cond)))
                     fut.release()
             if progress:
                 for label, status in ended:
                     progress(label, status)
 
-    def _collect(self, fut: Any, cond: Condition) -> str:
-        """Record one finished future; whatever goes wrong is that condition's failure."""
+    def _collect(self, fut: Any, result: Any, cond: Condition) -> str:
+        """Record one finished future and its ``result``; whatever goes wrong is that
+        condition's failure."""
         try:
             if fut.status == "finished":
-                return self._record(fut.result())
+                return self._record(result)
             exc = fut.exception()
             message = f"{type(exc).__name__}: {exc}"
         except Exception as exc:  # a result that cannot be received or stored
@@ -258,22 +265,35 @@ class Sweep:
         self._fail(cond.label, message)
         return "failed"
 
-    def _submit(self, client: Any, cond: Condition, task: Task, sink: Sink | None) -> Any:
-        """Submit one condition; return the future of its ConditionOutcome (stored on the
-        worker as ``sink`` says, when there is a store)."""
-        cfg, key, retries = self.config, f"{self.id}-{cond.label}", self.config.sweep.retries
+    def _submit_all(self, client: Any, task: Task, sink: Sink | None) -> dict[Any, Condition]:
+        """Submit every condition to do; future of its ConditionOutcome → condition (stored on
+        the worker as ``sink`` says, when there is a store)."""
+        cfg, retries = self.config, self.config.sweep.retries
+        keys = [f"{self.id}-{c.label}" for c in self.todo]
+        # The configuration travels once, to every worker, not with each task.
+        shared = client.scatter(cfg, broadcast=True, hash=False)
         if cfg.sweep.task_unit == "condition" or task is not run_condition:
-            if sink is None:
-                return client.submit(task, cond, cfg, key=key, retries=retries)
-            return client.submit(delivered, task, sink, cond, cfg, key=key, retries=retries)
-        # settle → one task per trial → finish. Later stages rank higher, so that started
-        # conditions finish (and are stored) before new ones settle.
+            # One graph for all (client.map): far cheaper per condition than one submit each.
+            fn = task if sink is None else functools.partial(delivered, task, sink)
+            futs = client.map(fn, self.todo, [shared] * len(keys), key=keys, retries=retries)
+            return dict(zip(futs, self.todo, strict=True))
+        return {
+            self._submit_trials(client, c, key, shared, sink): c
+            for c, key in zip(self.todo, keys, strict=True)
+        }
+
+    def _submit_trials(
+        self, client: Any, cond: Condition, key: str, cfg: Any, sink: Sink | None
+    ) -> Any:
+        """settle → one task per trial → finish. Later stages rank higher, so that started
+        conditions finish (and are stored) before new ones settle."""
+        retries, n = self.config.sweep.retries, self.config.protocol.n_directions + 1
         settled = client.submit(settle_condition, cond, cfg, key=f"{key}-settle", retries=retries)
         trials = [
             client.submit(
                 condition_trial, settled, cfg, i, key=f"{key}-t{i}", retries=retries, priority=1
             )
-            for i in range(cfg.protocol.n_directions + 1)
+            for i in range(n)
         ]
         last = (finish_condition,) if sink is None else (delivered, finish_condition, sink)
         return client.submit(*last, settled, cfg, *trials, key=key, retries=retries, priority=2)

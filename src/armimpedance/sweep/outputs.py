@@ -148,7 +148,7 @@ def sweep(
     from armimpedance.report.store import read_sweep
 
     with Sweep(as_config(config), out) as plan:
-        plan.run(scheduler=scheduler, workers=workers, security=security)
+        plan.run(scheduler=scheduler, workers=workers, security=security, combine=out is None)
         if out is None:
             flat = plan.flat()
         else:

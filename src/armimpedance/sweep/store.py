@@ -136,6 +136,7 @@ class SweepStore:
         #: Conditions whose stored file was found truncated, changed or missing: the reason.
         self.problems: dict[str, str] = {}
         self._seen: dict[str, _Seen] = {}
+        self._lines: dict[str, tuple[dict[str, Any], str]] = {}  # the manifest's, encoded
         self.journal = Journal(root / JOURNAL)
         self._lock: DirectoryLock | None = None
         self._synced = False  # re-read from disk since the lock was taken
@@ -382,7 +383,20 @@ class SweepStore:
         self.journal.clear()
 
     def _write_manifest(self) -> None:
-        text = json.dumps(self.manifest, indent=1, sort_keys=False)
+        # One line per key and per condition, by hand: json's C encoder serves no indent;
+        # a condition's line is encoded again only if its entry changed since the last
+        # rewrite (the rewrites were most of the client's CPU per condition).
+        def line(key: str, value: Any) -> str:
+            return f"{json.dumps(key)}: {json.dumps(value, separators=(',', ':'))}"
+
+        rows = []
+        for label, entry in self.manifest["conditions"].items():
+            cached = self._lines.get(label)
+            if cached is None or cached[0] != entry:
+                cached = self._lines[label] = (dict(entry), line(label, entry))
+            rows.append(cached[1])
+        head = [line(k, v) for k, v in self.manifest.items() if k != "conditions"]
+        text = "{\n" + ",\n".join(head) + ',\n"conditions": {\n' + ",\n".join(rows) + "\n}\n}\n"
         write_bytes(self.root / MANIFEST, text.encode("utf-8"))
 
     def _replay(self) -> None:
