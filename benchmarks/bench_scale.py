@@ -36,6 +36,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 #: Worker CPU seconds per condition today (docs/sweep.md, Performance: 1.34–1.47 s).
 CPU_PER_CONDITION = 1.47
+#: Seconds of idle measured before each run (the processes' background CPU rate).
+IDLE_S = 10.0
 _TEMPLATE: dict[str, object] = {}
 
 
@@ -76,6 +78,11 @@ def _config(n: int, mode: str):  # type: ignore[no-untyped-def]
     )
 
 
+def _cpu(p) -> float:  # type: ignore[no-untyped-def]
+    t = p.cpu_times()
+    return float(t.user + t.system)
+
+
 def _peak_rss_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
@@ -91,6 +98,13 @@ def run_one(address: str, n: int, mode: str, out: Path, scheduler_pid: int) -> N
     with Sweep(_config(n, mode), out) as plan:
         plan.connect(scheduler=address)
         todo = [c.label for c in plan.todo]
+        # The idle rate of both processes (event loops, heartbeats), CPU s per wall s: on 2
+        # shared cores the fake sweep runs slowly, and this would otherwise be counted as a
+        # cost per condition.
+        i0, j0, w0 = _cpu(me), _cpu(sched), time.perf_counter()
+        time.sleep(IDLE_S)
+        idle_wall = time.perf_counter() - w0
+        idle = ((_cpu(me) - i0) / idle_wall, (_cpu(sched) - j0) / idle_wall)
         cpu0, io0, s0, t0 = me.cpu_times(), me.io_counters(), sched.cpu_times(), time.perf_counter()
         plan.run(task=fake_task, combine=False)
         wall = time.perf_counter() - t0
@@ -107,6 +121,8 @@ def run_one(address: str, n: int, mode: str, out: Path, scheduler_pid: int) -> N
                 "wall": wall,
                 "client_cpu": (cpu1.user + cpu1.system) - (cpu0.user + cpu0.system),
                 "scheduler_cpu": (s1.user + s1.system) - (s0.user + s0.system),
+                "idle_client": idle[0],
+                "idle_scheduler": idle[1],
                 "client_write_bytes": io1.write_chars - io0.write_chars,
                 "peak_rss_mib": _peak_rss_mib(),
                 "counts": counts,
@@ -237,34 +253,38 @@ def main() -> None:
             f"{size} B per condition file, {args.workers} loopback workers"
         )
         head = (
-            f"{'N':>7} {'mode':>8} {'wall s':>7} {'client ms/cond':>14} "
-            f"{'sched ms/cond':>13} {'client B/cond':>13} {'client MiB':>10} "
-            f"{'combine s':>9} {'combine MiB':>11} {'cores fed':>9}"
+            f"{'N':>6} {'mode':>7} {'wall s':>6} {'client ms/c':>11} {'net':>6} "
+            f"{'sched ms/c':>10} {'net':>6} {'client B/c':>10} {'client MiB':>10} "
+            f"{'comb s':>6} {'comb MiB':>8} {'cores fed':>9}"
         )
         print(head)
         runs: dict[tuple[int, str], Path] = {}
         for n in sizes:
             for mode in ("workers", "client"):
                 out = tmp / f"{mode}-{n}"
-                r = _child(
-                    "--one", address, str(n), mode, str(out), "--scheduler-pid", str(spid), env=env
-                )
+                one = ["--one", address, str(n), mode, str(out), "--scheduler-pid", str(spid)]
+                r = _child(*one, env=env)
                 c = _child("--combine", str(n), mode, str(out), env=env)
                 runs[(n, mode)] = out
+                wall = float(r["wall"])  # type: ignore[arg-type]
                 per = float(r["client_cpu"]) / n  # type: ignore[arg-type]
                 sched = float(r["scheduler_cpu"]) / n  # type: ignore[arg-type]
+                net = per - float(r["idle_client"]) * wall / n  # type: ignore[arg-type]
+                snet = sched - float(r["idle_scheduler"]) * wall / n  # type: ignore[arg-type]
+                fed = CPU_PER_CONDITION / max(net, snet, 1e-9)
+                written = int(r["client_write_bytes"]) / n  # type: ignore[call-overload]
                 print(
-                    f"{n:7d} {r['mode']:>8} {r['wall']:7.1f} {per * 1e3:14.3f} "
-                    f"{sched * 1e3:13.3f} {int(r['client_write_bytes']) / n:13.0f} "  # type: ignore[call-overload]
-                    f"{r['peak_rss_mib']:10.0f} {c['combine_s']:9.1f} {c['rss']:11.0f} "
-                    f"{CPU_PER_CONDITION / max(per, sched):9.0f}",
+                    f"{n:6d} {r['mode']:>7} {wall:6.0f} {per * 1e3:11.2f} {net * 1e3:6.2f} "
+                    f"{sched * 1e3:10.2f} {snet * 1e3:6.2f} {written:10.0f} "
+                    f"{r['peak_rss_mib']:10.0f} {c['combine_s']:6.0f} {c['rss']:8.0f} {fed:9.0f}",
                     flush=True,
                 )
                 if r["counts"] != {"done": n}:
                     raise SystemExit(f"not every condition was done: {r['counts']}")
         print(
-            "cores fed: 1.47 s of worker CPU per condition / the larger of the client's and "
-            "the scheduler's CPU per condition"
+            "ms/c: CPU per condition of the client process and of the scheduler; net: less "
+            f"their idle rate (measured {IDLE_S:g} s before each run) times the wall time; "
+            "cores fed: 1.47 s of worker CPU per condition / the larger net cost"
         )
         if kill:
             _kill_and_resume(kill, address, spid, tmp, env, runs.get((kill, "workers")))

@@ -65,6 +65,11 @@ Progress = Callable[[str, str], None]
 Task = Callable[[Condition, Config], ConditionOutcome]
 
 
+def _same(value: Any) -> Any:
+    """The task whose result is ``value`` (the configuration every condition task takes)."""
+    return value
+
+
 def _input_error(message: str) -> bool:
     """Whether a condition's "skipped: Type: …" message names an error of its input (the
     package's errors with exit status 2), not a computation."""
@@ -270,8 +275,10 @@ class Sweep:
         the worker as ``sink`` says, when there is a store)."""
         cfg, retries = self.config, self.config.sweep.retries
         keys = [f"{self.id}-{c.label}" for c in self.todo]
-        # The configuration travels once, to every worker, not with each task.
-        shared = client.scatter(cfg, broadcast=True, hash=False)
+        # The configuration travels once per worker, not with each task: the result of a
+        # task (not scattered data, which is lost with the worker holding it; a task is
+        # recomputed).
+        shared = client.submit(_same, cfg, key=f"{self.id}-config", retries=retries)
         if cfg.sweep.task_unit == "condition" or task is not run_condition:
             # One graph for all (client.map): far cheaper per condition than one submit each.
             fn = task if sink is None else functools.partial(delivered, task, sink)
