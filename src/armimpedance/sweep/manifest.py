@@ -152,6 +152,25 @@ def validated_manifest(path: Path, limit: int = MAX_MANIFEST_BYTES) -> dict[str,
     return data
 
 
+def manifest_text(manifest: dict[str, Any], cache: dict[str, tuple[dict[str, Any], str]]) -> str:
+    """The manifest's JSON text: one line per key and per condition. Written by hand because
+    json's C encoder serves no indent (the pure-Python one made the rewrites most of the
+    client's CPU per condition); a condition's line is taken from ``cache`` (label → (entry,
+    line), updated here) unless its entry changed since."""
+
+    def line(key: str, value: Any) -> str:
+        return f"{json.dumps(key)}: {json.dumps(value, separators=(',', ':'))}"
+
+    rows = []
+    for label, entry in manifest["conditions"].items():
+        cached = cache.get(label)
+        if cached is None or cached[0] != entry:
+            cached = cache[label] = (dict(entry), line(label, entry))
+        rows.append(cached[1])
+    head = [line(k, v) for k, v in manifest.items() if k != "conditions"]
+    return "{\n" + ",\n".join(head) + ',\n"conditions": {\n' + ",\n".join(rows) + "\n}\n}\n"
+
+
 def relative(label: str) -> str:
     """The path of condition ``label``'s file, relative to the sweep directory."""
     return f"{CONDITIONS_DIR}/{label}.nc"

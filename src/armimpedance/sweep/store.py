@@ -1,34 +1,25 @@
 """The resumable sweep store: one NetCDF file per finished condition, a manifest and a journal.
 
-Layout of a sweep directory::
+``DIR/manifest.json`` (sweep id, configuration, every condition and its status),
+``DIR/journal.jsonl`` (what ended since the manifest was written: :mod:`.journal`),
+``DIR/config.toml`` (for people), ``DIR/.lock`` (held by the one process computing into DIR),
+and the condition files, ``conditions/<label>.nc`` in ``DIR`` or at ``[sweep] store_url``
+(:mod:`.location`), written by the workers or by this client (:mod:`.delivery`).
 
-    DIR/manifest.json          sweep id, configuration, every condition and its status
-    DIR/journal.jsonl          what happened since the manifest was last written, one JSON line
-                               per condition that ended (appended, then folded into the manifest)
-    DIR/config.toml            the configuration, for people
-    DIR/conditions/<label>.nc  one finished condition (the results Dataset, one condition)
-    DIR/.lock                  held (flock) by the one process computing into DIR
-
-Each condition file is written atomically (temporary file, fsync, rename) *before* the journal
-says "done" with its size and SHA-256, so a run killed at any instant leaves a consistent store:
-at worst a finished file the store does not know yet, which the rerun recomputes and replaces
-with the same numbers. Recording a condition appends one line; the manifest is rewritten when
-the journal holds 1/32 of the conditions and when a run ends (so the writes of a sweep grow
-linearly with its size, not quadratically: ``benchmarks/bench_store.py``).
-
-Nothing in the directory is trusted on reading (docs/reliability.md): the manifest must have
-the expected shape, names stay inside ``conditions/``, a finished file must be a regular file
-(not a link) whose size and SHA-256 are those recorded — checked when a sweep resumes and again
-when the conditions are combined; one that is not is recomputed and reported. Stale temporary
-files of a killed run are removed by the next run, which holds the lock. Everything is data
-(NetCDF, JSON, TOML): nothing is pickled.
+A condition file lands atomically *before* the journal says "done" with its size and SHA-256,
+so a run killed at any instant leaves a consistent store: at worst a finished file the store
+does not know yet, which the rerun recomputes to the same bits. The manifest is rewritten when
+the journal holds 1/32 of the conditions and when a run ends (writes linear in the sweep's size:
+``benchmarks/bench_store.py``). Nothing in the directory is trusted on reading
+(docs/reliability.md, classes 4 and 4d): the manifest's shape, names confined to
+``conditions/``, every file's size and SHA-256 checked on resuming and on combining. Stale
+temporary files of a killed run are removed by the next lock holder. Nothing is pickled.
 """
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
-import json
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -62,6 +53,7 @@ from armimpedance.sweep.manifest import (
     MANIFEST,
     MAX_MANIFEST_BYTES,
     STATUSES,
+    manifest_text,
     read_json_bytes,
     sweep_id,
     sweep_identity,
@@ -383,20 +375,7 @@ class SweepStore:
         self.journal.clear()
 
     def _write_manifest(self) -> None:
-        # One line per key and per condition, by hand: json's C encoder serves no indent;
-        # a condition's line is encoded again only if its entry changed since the last
-        # rewrite (the rewrites were most of the client's CPU per condition).
-        def line(key: str, value: Any) -> str:
-            return f"{json.dumps(key)}: {json.dumps(value, separators=(',', ':'))}"
-
-        rows = []
-        for label, entry in self.manifest["conditions"].items():
-            cached = self._lines.get(label)
-            if cached is None or cached[0] != entry:
-                cached = self._lines[label] = (dict(entry), line(label, entry))
-            rows.append(cached[1])
-        head = [line(k, v) for k, v in self.manifest.items() if k != "conditions"]
-        text = "{\n" + ",\n".join(head) + ',\n"conditions": {\n' + ",\n".join(rows) + "\n}\n}\n"
+        text = manifest_text(self.manifest, self._lines)
         write_bytes(self.root / MANIFEST, text.encode("utf-8"))
 
     def _replay(self) -> None:
