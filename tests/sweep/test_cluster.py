@@ -91,15 +91,18 @@ def test_a_batch_system_that_is_not_installed_is_refused_in_one_line(
         (["--jobs", "3"], "--jobs needs --cluster"),
         (["--cluster", "slurm", "--jobs", "0"], "--jobs 0 is not in"),
         (["--cluster", "pbs"], "qsub is not on PATH"),
+        (["--workers", "2", "--config-cluster"], "starts the workers as batch jobs: drop"),
     ],
 )
 def test_the_command_line_refuses_a_cluster_it_cannot_start(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, args: list[str], needle: str
 ) -> None:
     monkeypatch.setenv("PATH", str(tmp_path))  # no sbatch, no qsub
-    (tmp_path / "c.toml").write_text(
-        '[sweep.grid]\nkind = "points"\npoints = [[0.23, 0.33]]\n[engine]\nmodel = "small_arm"\n'
-    )
+    text = '[sweep.grid]\nkind = "points"\npoints = [[0.23, 0.33]]\n[engine]\nmodel = "small_arm"\n'
+    if "--config-cluster" in args:  # the kind from the config, not the command line
+        args = [a for a in args if a != "--config-cluster"]
+        text += '[cluster]\nkind = "slurm"\n'
+    (tmp_path / "c.toml").write_text(text)
     result = CliRunner().invoke(
         app, ["sweep", str(tmp_path / "c.toml"), "--out", str(tmp_path / "out"), *args]
     )

@@ -96,6 +96,11 @@ def sweep(
         raise ConfigError("--tls-ca/--tls-cert/--tls-key need --scheduler tls://HOST:PORT")
     cfg = _load(config_file, engine, model, body_map)
     batch = cfg.cluster
+    if batch.kind != "none" and (workers or scheduler is not None):
+        raise ConfigError(
+            f"[cluster] kind = {batch.kind!r} starts the workers as batch jobs: drop --workers "
+            'and --scheduler, or set kind = "none"'
+        )
     if cluster is not None or jobs is not None:
         if cluster is None and batch.kind == "none":
             raise ConfigError("--jobs needs --cluster slurm|pbs (or [cluster] kind)")
