@@ -65,6 +65,18 @@ Progress = Callable[[str, str], None]
 Task = Callable[[Condition, Config], ConditionOutcome]
 
 
+def _gathered(client: Any, batch: list[Any], *, direct: bool) -> dict[str, Any]:
+    """Key → result of the finished futures of ``batch``, in one gather; {} if that fails
+    (each is then fetched alone, and its own error recorded)."""
+    finished = [f for f in batch if f.status == "finished"]
+    try:
+        return dict(
+            zip((f.key for f in finished), client.gather(finished, direct=direct), strict=True)
+        )
+    except Exception:
+        return {}
+
+
 def _same(value: Any) -> Any:
     """The task whose result is ``value`` (the configuration every condition task takes)."""
     return value
@@ -243,26 +255,26 @@ class Sweep:
                 self.notes.append(note)
             sink = Sink(self.store.files, writes)
         futures = self._submit_all(client, task, sink)
-        # Results come with their futures (fetched by the client's event loop, not one
-        # round trip each); what arrived together is journalled with one fsync.
-        arrived = as_completed(futures, loop=client.loop, with_results=True, raise_errors=False)
-        for batch in arrived.batches():
+        # What finished together is fetched with one gather (straight from the workers on a
+        # cluster of this process's own) and journalled with one fsync.
+        for batch in as_completed(futures, loop=client.loop).batches():
             ended = []
+            results = _gathered(client, batch, direct=self._cluster is not None)
             with self.store.batch() if self.store else contextlib.nullcontext():
-                for fut, result in batch:
+                for fut in batch:
                     cond = futures.pop(fut)
-                    ended.append((cond.label, self._collect(fut, result, cond)))
+                    ended.append((cond.label, self._collect(fut, results.get(fut.key), cond)))
                     fut.release()
             if progress:
                 for label, status in ended:
                     progress(label, status)
 
     def _collect(self, fut: Any, result: Any, cond: Condition) -> str:
-        """Record one finished future and its ``result``; whatever goes wrong is that
-        condition's failure."""
+        """Record one finished future and its ``result`` (None: fetched here); whatever goes
+        wrong is that condition's failure."""
         try:
             if fut.status == "finished":
-                return self._record(result)
+                return self._record(fut.result() if result is None else result)
             exc = fut.exception()
             message = f"{type(exc).__name__}: {exc}"
         except Exception as exc:  # a result that cannot be received or stored
