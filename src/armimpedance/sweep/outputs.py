@@ -106,8 +106,13 @@ def write_streamed(plan: Sweep, *, chunk: int = CHUNK) -> dict[str, Path]:
                     _first(flat, nc)
                     first, header = flat.isel(condition=slice(0, 0)), list(columns)
                 else:
-                    if list(columns) != header:
-                        raise StoreError("the condition files do not give the same CSV columns")
+                    if set(columns) != set(header):
+                        raise StoreError(
+                            "the condition files do not give the same CSV columns (e.g. "
+                            f"{sorted(set(columns) ^ set(header))[:4]}); rerun the sweep in a "
+                            "new --out directory"
+                        )
+                    columns = {k: columns[k] for k in header}  # the first chunk's order
                     with h5netcdf.File(nc, "a") as f:
                         _append(f, flat, first)
                 write_csv_rows(columns, text, header=opening)
