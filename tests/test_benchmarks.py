@@ -43,6 +43,7 @@ QUICK = {
     "bench_opensim_contact.py": ["--quick"],
     "bench_posture.py": ["--quick"],
     "bench_protocol.py": ["--quick"],
+    "bench_scale.py": ["--quick"],
     "bench_store.py": ["20"],  # the sizes to record
     "bench_srs_mechanism.py": ["--quick"],  # without a MoBL-ARMS file: (a) is skipped
     "bench_sweep.py": ["--quick"],

@@ -425,6 +425,12 @@ class SweepSection(_Section):
         description="longest wait on a --scheduler without workers, at the start or after "
         "all left, s (execution)",
     )
+    store_writes: Literal["auto", "workers", "client"] = Field(
+        "auto", description="who writes condition files: auto, workers or client (execution)"
+    )
+    store_url: str = Field(
+        "", description="condition files elsewhere: shared path or fsspec URL (execution)"
+    )
     max_conditions: int = Field(
         100_000,
         ge=1,
@@ -433,6 +439,11 @@ class SweepSection(_Section):
     )
     grid: GridSection = Field(default_factory=GridSection)
     reflex: ReflexSection = Field(default_factory=ReflexSection)
+
+    @field_validator("store_url")
+    @classmethod
+    def _store_url(cls, v: str) -> str:
+        return v if v == "" else _printable(v, 4096)
 
     @field_validator("co_contraction")
     @classmethod

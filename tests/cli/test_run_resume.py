@@ -287,7 +287,7 @@ def test_a_full_disk_at_sweep_nc_is_one_line(tmp_path: Path, monkeypatch) -> Non
     import numpy as np
     import xarray as xr
 
-    from armimpedance.sweep.distributed import write_sweep_outputs
+    from armimpedance.sweep.outputs import write_sweep_outputs
 
     flat = xr.Dataset(
         {"K": (("condition", "row"), np.ones((2, 2)))}, coords={"condition": ["a", "b"]}
