@@ -160,7 +160,9 @@ def test_the_fit_matches_the_reference_without_myoarms_damping() -> None:
     """MyoArm at (0.23, 0.33) m with ``[arm] joint_damping = 0``, default protocol, measured
     2026-12-18 (``armimpedance measure 0.23 0.33 --config F.toml``): K 0.02 %, B 1.66 %,
     M 2.19 %, VAF 0.99999. Margins as tests/pipeline/test_measure.py's (1.5 on B and M)."""
-    cfg = load_config(overrides={"arm.joint_damping": 0.0}).measure_config()
+    # the configuration measured then: the Hill arm at floor 0.02 (before issue 20's calibration)
+    pinned = {"muscle_stiffness.model": "hill", "hold.activation_floor": 0.02}
+    cfg = load_config(overrides={"arm.joint_damping": 0.0} | pinned).measure_config()
     meas = measure(0.23, 0.33, cfg)
     err = meas.relative_errors()
     print("relative errors vs reference:", err, "VAF", meas.fit.vaf)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ import pytest
 from armimpedance.config import load_config
 from armimpedance.sweep import Sweep, distributed
 from armimpedance.sweep.conditions import sweep_conditions
+from armimpedance.sweep.manifest import JOURNAL
 from armimpedance.sweep.task import run_condition
 
 pytestmark = pytest.mark.slow
@@ -64,6 +66,13 @@ def test_failing_tasks_are_retried_then_recorded_and_the_sweep_goes_on(
     assert [c.posture for c in Sweep(cfg, tmp_path / "out").todo] == ["g001", "g002"]
 
 
+def _recorded(journal: Path, posture: str) -> bool:
+    """Whether a condition file of ``posture`` is in the store beside ``journal`` and a second
+    has passed for the client to record it."""
+    files = list((journal.parent / "conditions").glob(f"{posture}*"))
+    return bool(files) and time.time() - files[0].stat().st_mtime > 1.0
+
+
 def test_a_failing_trial_task_fails_its_condition_and_a_retried_one_changes_nothing(
     tmp_path: Path, cluster: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -86,9 +95,15 @@ def test_a_failing_trial_task_fails_its_condition_and_a_retried_one_changes_noth
         if name == "g001-t3":
             raise RuntimeError("boom")
         if name == "g002-t5":
+            # a worker's death takes whatever else runs on it, so kill only once g000 is
+            # recorded done: with all trials in one graph its tasks may share the doomed worker
+            deadline = time.monotonic() + 20
+            while time.monotonic() < deadline and not _recorded(journal, "g000"):
+                time.sleep(0.05)
             os._exit(3)
         return trial(prior, config, index)
 
+    journal = tmp_path / "out" / JOURNAL
     monkeypatch.setattr(distributed, "condition_trial", injected)
     ds = Sweep(cfg, tmp_path / "out").run(scheduler=cluster)
     status = _statuses(tmp_path / "out")

@@ -28,6 +28,7 @@ from armimpedance.config import load_config
 from armimpedance.errors import ConfigError
 from armimpedance.hold import holding_activations
 from armimpedance.measurement import measure
+from armimpedance.model.registry import build_engine
 from armimpedance.posture import solve_posture
 from armimpedance.report.atomic import TEMP_GLOB
 from armimpedance.report.findings import ellipse_size
@@ -179,8 +180,11 @@ def test_stored_numbers_are_a_measurement_of_the_condition(swept, config_file, p
         protocol=replace(base.protocol, settle_time=cfg.sweep.settle_time),
         hold=replace(base.hold, co_contraction=0.02),
     )
+    plant = build_engine(base.plant)  # the sweep's arm: MyoArm's calibrated joint damping
     posture = solve_posture(plant, 0.23, 0.33)
-    hold = holding_activations(plant, posture, co_contraction=0.02)
+    hold = holding_activations(
+        plant, posture, floor=base.hold.activation_floor, co_contraction=0.02
+    )
     force, length = plant.muscle_state(posture.coordinates, hold.activations)
     k = cfg.muscle_stiffness.gamma * np.maximum(force, 0.0) / plant.optimal_fibre_lengths()
     try:
