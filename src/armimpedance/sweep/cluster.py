@@ -19,7 +19,7 @@ from typing import Any
 
 from armimpedance.config_cluster import ClusterSection
 from armimpedance.errors import ConfigError
-from armimpedance.sweep.network import local_cluster_kwargs, parse_scheduler_address
+from armimpedance.sweep.network import local_cluster_kwargs
 
 #: The batch systems, their dask-jobqueue class and the command that submits a job.
 BATCH = {"slurm": ("SLURMCluster", "sbatch"), "pbs": ("PBSCluster", "qsub")}
@@ -48,22 +48,6 @@ def local_cluster(n_workers: int, retries: int) -> Any:
             silence_logs=logging.CRITICAL,
             **local_cluster_kwargs(),
         )
-
-
-def reach_scheduler(address: str, security: Any = None) -> Any:
-    """A client of the scheduler at ``address``; :class:`ConfigError` in one line if it cannot
-    be reached within dask's ``distributed.comm.timeouts.connect``."""
-    import dask
-    from dask.distributed import Client
-
-    parsed = str(parse_scheduler_address(address))
-    timeout = dask.config.get("distributed.comm.timeouts.connect")
-    try:
-        return Client(parsed, timeout=timeout, set_as_default=False, security=security)
-    except Exception as exc:  # OSError, TimeoutError, ssl errors, dask's ValueErrors
-        raise ConfigError(
-            f"cannot reach the dask scheduler at {parsed}: {type(exc).__name__}: {exc}"
-        ) from exc
 
 
 def _jobqueue_class(kind: str) -> Any:

@@ -106,6 +106,20 @@ def _room_for(plan: Sweep, path: Path) -> None:
         )
 
 
+def _checked(plan: Sweep, labels: list[str]) -> list[xr.Dataset]:
+    """The condition files of ``labels`` that pass their checks; each one that fails is left
+    out, marked failed for the next run and named in ``plan.notes``."""
+    store = plan.store
+    assert store is not None
+    parts = []
+    for label in labels:
+        try:
+            parts.append(store.load(label))
+        except StoreError:
+            plan.notes.append(f"{label}: {store.problems[label]}; left out, rerun to recompute it")
+    return parts
+
+
 def write_streamed(plan: Sweep, *, chunk: int = CHUNK) -> dict[str, Path]:
     """Write ``sweep.nc`` and ``sweep.csv`` of ``plan``'s store (atomically) by streaming its
     finished condition files; return their paths. A file that fails its checks is left out,
@@ -119,14 +133,7 @@ def write_streamed(plan: Sweep, *, chunk: int = CHUNK) -> dict[str, Path]:
     paths = {"netcdf": root / FLAT_NETCDF, "csv": root / FLAT_CSV}
     labels = store.done_labels()
     if len(labels) <= chunk:  # one chunk: in memory anyway, so written as bytes
-        parts = []
-        for label in labels:
-            try:
-                parts.append(store.load(label))
-            except StoreError:
-                plan.notes.append(
-                    f"{label}: {store.problems[label]}; left out, rerun to recompute it"
-                )
+        parts = _checked(plan, labels)
         if not parts:
             plan.nothing_measured()
         engine = str(parts[0].attrs.get("engine", ""))
@@ -139,14 +146,7 @@ def write_streamed(plan: Sweep, *, chunk: int = CHUNK) -> dict[str, Path]:
     with staged(paths["netcdf"]) as nc, staged(paths["csv"]) as csv_path:
         with open(csv_path, "w", newline="", encoding="utf-8") as text:
             for i in range(0, len(labels), chunk):
-                parts = []
-                for label in labels[i : i + chunk]:
-                    try:
-                        parts.append(store.load(label))
-                    except StoreError:
-                        plan.notes.append(
-                            f"{label}: {store.problems[label]}; left out, rerun to recompute it"
-                        )
+                parts = _checked(plan, labels[i : i + chunk])
                 if not parts:
                     continue
                 engine = str(parts[0].attrs.get("engine", ""))
