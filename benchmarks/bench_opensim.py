@@ -13,7 +13,7 @@ arm grows to MoBL-ARMS's size (muscles and wrapped paths replicated), from which
 docs/opensim.md extrapolates the time per posture on a MoBL-ARMS-sized model.
 
     python benchmarks/bench_opensim.py [--quick]
-        --quick: 3 directions × 0.3 s, 0.1 s settle; two integrators; 0.2 s scaling trials
+        --quick: 3 directions × 0.2 s, 0.1 s settle; two integrators; 0.2 s scaling trials
     python benchmarks/bench_opensim.py --model PATH.osim [--seed]   (or ARMIMPEDANCE_MOBL=PATH)
         a file of your own (e.g. MoBL-ARMS 4.1, never part of the project): the formulation
         before issue 22 (braces as springs in the trials) against the default (braces held),
@@ -63,7 +63,7 @@ PLANT = PlantConfig(engine="opensim", model=SMALL_ARM_3D_MODEL)
 SEED = PerturbationProtocol()
 QUICK = PerturbationProtocol(duration=0.8, n_directions=4, settle_time=0.3)
 #: ``--quick``: the shortest protocol that still fits, a smoke run of every code path
-SMOKE = PerturbationProtocol(duration=0.3, n_directions=3, settle_time=0.1)
+SMOKE = PerturbationProtocol(duration=0.2, n_directions=3, settle_time=0.1)
 POSTURE = (0.23, 0.33)
 #: the activation floor every measurement here holds with (also the [hold] default)
 FLOOR = Holding(activation_floor=0.02)

@@ -12,8 +12,9 @@ Targets (issue 21): the seed protocol < 10 s wall on this 2-core machine; (issue
 ≥ 1.7× one, peak memory < 2 GiB.
 
     python benchmarks/bench_protocol.py [--quick] [--against REV] [--pairs N]
-        --quick: 1 posture side by side and 2 by stage (2 workers only), 4 directions × 0.3 s,
-                 0.3 s settle, one pair: a smoke run, not the numbers
+        --quick: 1 posture (this tree only, unless --against is given) and 2 by stage
+                 (2 workers only), 4 directions × 0.3 s, 0.3 s settle: a smoke run, not the
+                 numbers
 """
 
 from __future__ import annotations
@@ -83,9 +84,14 @@ def side_by_side(quick: bool, tmp: Path) -> float:
         extra = ["--config", str(tmp / "quick.toml"), "--postures", QUICK_POSTURES]
     trees = {"this tree": ROOT / "src"}
     try:
-        trees[rev] = _export(rev, tmp / "baseline")
+        baseline = _export(rev, tmp / "baseline")
     except subprocess.CalledProcessError:  # e.g. a shallow clone without that commit
         print(f"commit {rev} is not in this repository: this tree alone")
+    else:
+        if quick and "--against" not in sys.argv:  # a smoke run: exported, not timed
+            print(f"quick: {rev} exported ({baseline}), not run; --against {rev} runs it")
+        else:
+            trees[rev] = baseline
     walls: dict[str, list[float]] = {name: [] for name in trees}
     for i in range(pairs):
         for name, src in trees.items():

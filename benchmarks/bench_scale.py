@@ -36,8 +36,9 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 #: Worker CPU seconds per condition today (docs/sweep.md, Performance: 1.34–1.47 s).
 CPU_PER_CONDITION = 1.47
-#: Seconds of idle measured before each run (the processes' background CPU rate).
-IDLE_S = 10.0
+#: Seconds of idle measured before each run (the processes' background CPU rate); 1 s in
+#: ``--quick`` (a smoke run: its numbers are not quoted).
+IDLE_S = float(os.environ.get("BENCH_SCALE_IDLE", "10"))
 _TEMPLATE: dict[str, object] = {}
 
 
@@ -241,6 +242,7 @@ def main() -> None:
     src = str(HERE.parent / "src")
     env["PYTHONPATH"] = os.pathsep.join(p for p in (src, str(HERE), env.get("PYTHONPATH")) if p)
     env["BENCH_SCALE_TEMPLATE"] = str(tmp / "template.nc")
+    env["BENCH_SCALE_IDLE"] = "1" if args.quick else str(IDLE_S)
     env["DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION"] = "1.0"
     os.environ.update(env)
     procs: list = []
@@ -283,8 +285,8 @@ def main() -> None:
                     raise SystemExit(f"not every condition was done: {r['counts']}")
         print(
             "ms/c: CPU per condition of the client process and of the scheduler; net: less "
-            f"their idle rate (measured {IDLE_S:g} s before each run) times the wall time; "
-            "cores fed: 1.47 s of worker CPU per condition / the larger net cost"
+            f"their idle rate (measured {env['BENCH_SCALE_IDLE']} s before each run) times the "
+            "wall time; cores fed: 1.47 s of worker CPU per condition / the larger net cost"
         )
         if kill:
             _kill_and_resume(kill, address, spid, tmp, env, runs.get((kill, "workers")))

@@ -203,6 +203,61 @@ def test_an_interrupt_after_the_results_were_written_says_kept(
     assert not _temporaries(out)
 
 
+def test_sigterm_that_a_library_turned_into_its_own_error_ends_as_terminated(
+    tmp_path: Path, tiny: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """SIGTERM while the figures are drawn, inside code that catches the interrupt and raises
+    its own error (a C extension's callback may): exit 143 and the terminated line naming the
+    results, not exit 1 and "the figures or report failed" (CI saw exit 1, 2026-12-20)."""
+    import armimpedance.report as report
+
+    def drawn(*args, **kwargs):  # type: ignore[no-untyped-def]
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)  # the handler raises at the next bytecode
+        except KeyboardInterrupt as exc:
+            raise RuntimeError("Agg: rendering interrupted") from exc
+        raise AssertionError("the SIGTERM handler did not run")
+
+    monkeypatch.setattr(report, "make_figures", drawn)
+    out = tmp_path / "res"
+    result = _run(tiny, out)
+    assert result.exit_code == 128 + signal.SIGTERM, result.output
+    assert "Traceback" not in result.stderr
+    line = result.stderr.strip().splitlines()[-1]  # after the progress lines
+    assert line.startswith(f"terminated (SIGTERM); finished results are kept ({out}/impedance.nc")
+    assert "postures" not in line and "figures or report failed" not in line
+    assert read_results(out).sizes["condition"] == 1
+
+
+def test_sigterm_between_the_results_and_the_stores_removal_names_only_the_results(
+    tmp_path: Path, tiny: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """SIGTERM just after impedance.csv is renamed, before the postures' store is removed:
+    the line names the results, not also "N of M postures … resumes" (the store they were
+    written from; the real-process test below saw both, 2026-12-20)."""
+    import armimpedance.report as report
+
+    real = report.write_results
+
+    def written(*args, **kwargs):  # type: ignore[no-untyped-def]
+        real(*args, **kwargs)
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)
+
+    monkeypatch.setattr(report, "write_results", written)
+    out = tmp_path / "res"
+    result = _run(tiny, out)
+    assert result.exit_code == 128 + signal.SIGTERM, result.output
+    assert "Traceback" not in result.stderr
+    line = result.stderr.strip().splitlines()[-1]  # after the progress lines
+    assert (
+        line
+        == f"terminated (SIGTERM); finished results are kept ({out}/impedance.nc, impedance.csv)"
+    )
+    assert read_results(out).sizes["condition"] == 1
+
+
 # ------------------------------------------------------------------ real processes
 def _start(out: Path, tiny: Path, postures: str = "seed") -> subprocess.Popen[str]:
     """``python -m armimpedance run`` in a new process; SIGINT at its default (a shell's
@@ -260,7 +315,7 @@ def test_ctrl_c_while_starting_is_one_line(tmp_path: Path, tiny: Path) -> None:
     maps = Path(f"/proc/{proc.pid}/maps")
     _until(lambda: proc.poll() is not None or "numpy" in maps.read_text(), "numpy's import")
     proc.send_signal(signal.SIGINT)
-    assert _ended(proc) == 130
+    assert _ended(proc) == 130, lines.text()
     assert _only_line(lines.text()).startswith("interrupted")
     assert "kept" not in lines.text() and not out.exists()
 
@@ -276,8 +331,9 @@ def test_ctrl_c_while_measuring_keeps_the_postures_measured(tmp_path: Path, tiny
     _until(lambda: proc.poll() is not None or any("measured in" in ln for ln in lines.lines),
            "the first posture")  # fmt: skip
     proc.send_signal(signal.SIGINT)
-    assert _ended(proc) == 130
+    code = _ended(proc)
     text = lines.text()
+    assert code == 130, text
     assert "Traceback" not in text
     (line,) = [ln for ln in text.splitlines() if "measured in" not in ln and "━" not in ln]
     kept = len(list((out / "postures" / "conditions").glob("*.nc")))
@@ -301,8 +357,9 @@ def test_sigterm_after_the_results_leaves_no_temporary_files(tmp_path: Path, tin
     # impedance.csv is renamed into place last of the three (report/store.py write_results)
     _until(lambda: proc.poll() is not None or (out / "impedance.csv").exists(), "results")
     proc.send_signal(signal.SIGTERM)
-    assert _ended(proc) == 128 + signal.SIGTERM
+    code = _ended(proc)
     text = lines.text()
+    assert code == 128 + signal.SIGTERM, text
     assert "Traceback" not in text
     assert f"terminated (SIGTERM); finished results are kept ({out}/impedance.nc" in text, text
     assert not _temporaries(out), _temporaries(out)

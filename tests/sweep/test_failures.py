@@ -11,16 +11,15 @@ from __future__ import annotations
 
 import json
 import os
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from armimpedance.config import load_config
+from armimpedance.errors import ComputationError
 from armimpedance.sweep import Sweep, distributed
 from armimpedance.sweep.conditions import sweep_conditions
-from armimpedance.sweep.manifest import JOURNAL
 from armimpedance.sweep.task import run_condition
 
 pytestmark = pytest.mark.slow
@@ -66,20 +65,22 @@ def test_failing_tasks_are_retried_then_recorded_and_the_sweep_goes_on(
     assert [c.posture for c in Sweep(cfg, tmp_path / "out").todo] == ["g001", "g002"]
 
 
-def _recorded(journal: Path, posture: str) -> bool:
-    """Whether a condition file of ``posture`` is in the store beside ``journal`` and a second
-    has passed for the client to record it."""
-    files = list((journal.parent / "conditions").glob(f"{posture}*"))
-    return bool(files) and time.time() - files[0].stat().st_mtime > 1.0
+def _tries(attempts: Path) -> dict[str, int]:
+    """How often each ``<posture>-t<trial>`` went through the injected trial function."""
+    tried: dict[str, int] = {}
+    for p in attempts.iterdir():
+        key = "-".join(p.name.split("-")[:2])
+        tried[key] = tried.get(key, 0) + 1
+    return tried
 
 
 def test_a_failing_trial_task_fails_its_condition_and_a_retried_one_changes_nothing(
     tmp_path: Path, cluster: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The default graph: g000's trial 3 raises once (the retry succeeds), g001's trial 3
-    always raises, g002's trial 5 kills its worker every time. g000 is done with the numbers
-    of an undisturbed measurement, g001 and g002 fail with their trial's error, each failing
-    trial was tried twice (``sweep.retries`` = 1), and a rerun tries only those two again."""
+    always raises. g000 is done with the numbers of an undisturbed measurement, g001 fails
+    with its trial's error after two tries (``sweep.retries`` = 1), g002 is untouched, and a
+    rerun tries only g001 again."""
     cfg = load_config(overrides=OVERRIDES)
     assert cfg.sweep.task_unit == "trial" and cfg.sweep.retries == 1
     attempts = tmp_path / "attempts"
@@ -94,34 +95,18 @@ def test_a_failing_trial_task_fails_its_condition_and_a_retried_one_changes_noth
             raise RuntimeError("once")
         if name == "g001-t3":
             raise RuntimeError("boom")
-        if name == "g002-t5":
-            # a worker's death takes whatever else runs on it, so kill only once g000 is
-            # recorded done: with all trials in one graph its tasks may share the doomed worker
-            deadline = time.monotonic() + 20
-            while time.monotonic() < deadline and not _recorded(journal, "g000"):
-                time.sleep(0.05)
-            os._exit(3)
         return trial(prior, config, index)
 
-    journal = tmp_path / "out" / JOURNAL
     monkeypatch.setattr(distributed, "condition_trial", injected)
     ds = Sweep(cfg, tmp_path / "out").run(scheduler=cluster)
     status = _statuses(tmp_path / "out")
-    assert status["g000"]["status"] == "done"
+    assert status["g000"]["status"] == status["g002"]["status"] == "done"
     assert status["g001"]["status"] == "failed" and "RuntimeError: boom" in status["g001"]["error"]
-    assert status["g002"]["status"] == "failed" and "KilledWorker" in status["g002"]["error"]
-    tried = {}
-    for p in attempts.iterdir():
-        key = "-".join(p.name.split("-")[:2])
-        tried[key] = tried.get(key, 0) + 1
-    assert tried["g001-t3"] == tried["g002-t5"] == 2
-    # g000's trial 3 ran twice, and again if the worker holding its result was the one that
-    # g002's trial killed (dask recomputes what a dead worker held)
-    assert tried["g000-t3"] >= 2
+    tried = _tries(attempts)
+    assert tried["g001-t3"] == tried["g000-t3"] == 2
     # the per-trial graph ran: every condition settled and its trials went through the
-    # injected function (the null trial and the eight directions of g000)
-    assert {f"g000-t{i}" for i in range(9)} <= set(tried)
-    assert {"g001", "g002"} <= {k.split("-")[0] for k in tried}
+    # injected function (the null trial and the eight directions of each)
+    assert {f"g{g:03d}-t{i}" for g in (0, 2) for i in range(9)} <= set(tried)
     # the retried trial changed nothing: g000 equals one undisturbed task per condition
     (cond,) = [c for c in sweep_conditions(cfg) if c.posture == "g000"]
     clean = run_condition(cond, cfg)
@@ -129,8 +114,38 @@ def test_a_failing_trial_task_fails_its_condition_and_a_retried_one_changes_noth
     got = ds.sel(posture="g000", co_contraction=cond.level, variant=cond.variant)
     for name in ("K", "B", "M", "Kref", "Bref", "Mref", "vaf"):
         np.testing.assert_array_equal(got[name].values, clean.dataset[name].values[0], name)
-    assert np.isnan(ds["K"].sel(posture=["g001", "g002"]).values).all()
-    assert [c.posture for c in Sweep(cfg, tmp_path / "out").todo] == ["g001", "g002"]
+    assert np.isnan(ds["K"].sel(posture="g001").values).all()
+    assert [c.posture for c in Sweep(cfg, tmp_path / "out").todo] == ["g001"]
+
+
+def test_a_trial_that_kills_its_worker_fails_its_condition_with_killed_worker(
+    tmp_path: Path, cluster: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The default graph, one condition whose trial 5 kills its worker every time: it is
+    tried twice, the condition fails with KilledWorker, and a rerun tries it again. One
+    condition only: dask charges a worker's death to every task the worker was given, so a
+    second condition's trials could share the doomed worker and fail with it."""
+    cfg = load_config(
+        overrides={**OVERRIDES, "sweep.grid": {"kind": "points", "points": [[0.23, 0.33]]}}
+    )
+    attempts = tmp_path / "attempts"
+    attempts.mkdir()
+    trial = distributed.condition_trial
+
+    def injected(prior, config, index):  # type: ignore[no-untyped-def]
+        name = f"{prior.cond.posture}-t{index}"
+        (attempts / f"{name}-{len(list(attempts.glob(f'{name}-*')))}-{os.getpid()}").touch()
+        if index == 5:
+            os._exit(3)
+        return trial(prior, config, index)
+
+    monkeypatch.setattr(distributed, "condition_trial", injected)
+    with pytest.raises(ComputationError, match="no condition of the sweep could be measured"):
+        Sweep(cfg, tmp_path / "out").run(scheduler=cluster)
+    (status,) = _statuses(tmp_path / "out").values()
+    assert status["status"] == "failed" and "KilledWorker" in status["error"]
+    assert _tries(attempts)["g000-t5"] == 2
+    assert [c.posture for c in Sweep(cfg, tmp_path / "out").todo] == ["g000"]
 
 
 @pytest.mark.parametrize(

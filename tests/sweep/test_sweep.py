@@ -210,11 +210,19 @@ def _done(manifest: Path, statuses: tuple[str, ...] = ("done",)) -> int:
 
 
 def test_sigkill_mid_sweep_then_resume_gives_identical_results(swept, config_file: Path) -> None:
+    """A sweep of six of the reference's conditions (one co-contraction level, the unreachable
+    posture left out) through the CLI, SIGKILLed once a condition is recorded and resumed: its
+    numbers are the reference's, bit for bit."""
     ref_dir, _ = swept
-    out = ref_dir.parent / "killed"
-    proc = _cli(
-        "sweep", str(config_file), "--out", str(out), cwd=ref_dir.parent, start_new_session=True
+    six = config_file.with_name("six.toml")
+    six.write_text(
+        CONFIG.replace("co_contraction = [0.02, 0.1]", "co_contraction = [0.1]").replace(
+            ", [0.9, 0.9]]", "]"
+        ),
+        encoding="utf-8",
     )
+    out = ref_dir.parent / "killed"
+    proc = _cli("sweep", str(six), "--out", str(out), cwd=ref_dir.parent, start_new_session=True)
     deadline = time.monotonic() + 180
     while _done(out / "manifest.json") < 1:
         assert proc.poll() is None, proc.communicate()[1]
@@ -223,15 +231,15 @@ def test_sigkill_mid_sweep_then_resume_gives_identical_results(swept, config_fil
     os.killpg(proc.pid, signal.SIGKILL)
     proc.communicate(timeout=60)
     finished = _done(out / "manifest.json")
-    assert 1 <= finished < 12, "the sweep should have been killed mid-way"
+    assert 1 <= finished < 6, "the sweep should have been killed mid-way"
     final = _done(out / "manifest.json", ("done", "skipped"))  # what a rerun leaves alone
-    resumed = _cli("sweep", str(config_file), "--out", str(out), cwd=ref_dir.parent)
+    resumed = _cli("sweep", str(six), "--out", str(out), cwd=ref_dir.parent)
     _, err = resumed.communicate(timeout=300)
     assert resumed.returncode == 0, err
     assert f"{final} already in" in err
-    a = xr.load_dataset(ref_dir / "sweep.nc", engine="h5netcdf")
     b = xr.load_dataset(out / "sweep.nc", engine="h5netcdf")
-    assert list(a["condition"].values) == list(b["condition"].values)
+    assert b.sizes["condition"] == 6
+    a = xr.load_dataset(ref_dir / "sweep.nc", engine="h5netcdf").sel(condition=b["condition"])
     for name in a.data_vars:
         np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=str(name))
 

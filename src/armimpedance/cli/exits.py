@@ -73,18 +73,22 @@ class Interrupted(BaseException):
 
 
 #: What the running command wrote that stays whatever ends it (:func:`keep`), by key: a
-#: description and the files that must exist for it to be true.
-_kept: dict[str, tuple[str, tuple[Path, ...]]] = {}
+#: description, the files that must exist for it to be true, and the key it supersedes.
+_kept: dict[str, tuple[str, tuple[Path, ...], str | None]] = {}
+#: Whether SIGTERM arrived while the command ran: it then ends as terminated, whatever error
+#: the interrupted code turned the signal into.
+_terminated = False
 
 
-def keep(what: str, *files: Path, key: str | None = None) -> None:
+def keep(what: str, *files: Path, key: str | None = None, supersedes: str | None = None) -> None:
     """Record that the running command has written results that stay (``what``: how many and
     where, and how to go on, for the closing line of an interrupt or an error). Given
     ``files``, it is said only if they all exist by then: called before they are written, so
     a signal between their rename and this call is not told "nothing was written". A later
     call with the same ``key`` (default ``what``) replaces the earlier one (a count that
-    grows)."""
-    _kept[what if key is None else key] = (what, files)
+    grows). ``supersedes``: the key of an entry not said once this one's files all exist
+    (the postures of a run, once its results are written from them)."""
+    _kept[what if key is None else key] = (what, files, supersedes)
 
 
 def forget(key: str) -> None:
@@ -94,16 +98,20 @@ def forget(key: str) -> None:
 
 
 def _kept_suffix() -> str:
-    said = [w for w, files in _kept.values() if all(f.exists() for f in files)]
+    true = {k: v for k, v in _kept.items() if all(f.exists() for f in v[1])}
+    dropped = {v[2] for v in true.values()}
+    said = [v[0] for k, v in true.items() if k not in dropped]
     return f"finished results are kept ({'; '.join(said)})" if said else ""
 
 
 def _raise_terminated(signum: int, frame: object) -> None:
+    global _terminated
     del frame
     if os.getpid() != _handler_pid:  # a forked worker: die of the signal as it would have
         signal.signal(signum, signal.SIG_DFL)
         os.kill(os.getpid(), signum)
         return
+    _terminated = True
     raise Terminated()
 
 
@@ -172,6 +180,10 @@ def exit_status(exc: BaseException) -> int:
         return code if isinstance(code, int) else (0 if code is None else 1)
     if isinstance(exc, typer.Exit):
         return int(exc.exit_code)
+    if _terminated and not isinstance(exc, (Interrupted, KeyboardInterrupt)):
+        # the signal, raised inside a library that turned it into its own error (the command
+        # did not fail: it was stopped)
+        exc = Interrupted(signal.SIGTERM)
     if isinstance(exc, ArmImpedanceError):
         say("error: ", "red", f"{exc}; {_kept_suffix()}" if _kept_suffix() else exc)
         return int(exc.exit_code)
@@ -233,8 +245,10 @@ class ArmImpedanceGroup(TyperGroup):
         standalone_mode: bool = True,
         **extra: Any,
     ) -> Any:
+        global _terminated
         tolerant_streams()
         _kept.clear()
+        _terminated = False
         try:
             with _sigterm_as_interrupt():
                 rv = super().main(

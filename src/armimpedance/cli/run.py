@@ -240,7 +240,7 @@ def _run_locked(
         if cfg.human.data:
             warn_not_covered(ds)
         written = [target / f for f in ("impedance.nc", "impedance.csv", "impedance.sha256")]
-        keep(f"{target}/impedance.nc, impedance.csv", *written)
+        keep(f"{target}/impedance.nc, impedance.csv", *written, supersedes=_KEPT)
         write_results(ds, target, overwrite=overwrite)
         forget(_KEPT)
         store.remove()  # impedance.nc holds everything the store held
