@@ -51,9 +51,14 @@ BodyMapOption = Annotated[
 
 
 def _load(
-    config_file: Path | None, engine: str | None, model: str | None, body_map: str | None
+    config_file: Path | None,
+    engine: str | None,
+    model: str | None,
+    body_map: str | None,
+    extra: dict[str, object] | None = None,
 ) -> Config:
-    """The config file with the command line's engine options applied (validated together).
+    """The config file with the command line's engine options (and ``extra``, dotted keys
+    such as ``"protocol.duration"``) applied, validated together.
 
     The engine and model are checked here, before any work, without building the engine
     (:func:`~armimpedance.model.registry.check_plant`: a missing ``--model`` file is refused in
@@ -64,7 +69,7 @@ def _load(
     from armimpedance.model.engine import refuse_missing
     from armimpedance.model.registry import check_plant, find_entry
 
-    overrides: dict[str, object] = {}
+    overrides: dict[str, object] = dict(extra or {})
     if engine is not None:
         overrides["engine.name"] = engine
     if model is not None:
