@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import contextlib
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -26,8 +26,12 @@ from armimpedance.cli.engine_comparison import (  # noqa: F401 - the command's p
     comparison_dataset,
     model_configs,
     write_comparison,
+    write_page,
 )
 from armimpedance.errors import ConfigError
+
+if TYPE_CHECKING:
+    from armimpedance.measurement import MeasureConfig
 
 
 def _parse(postures: str) -> tuple[tuple[float, float], ...]:
@@ -63,6 +67,22 @@ def _overrides(
         "protocol.settle_time": settle,
     }
     return {k: v for k, v in keys.items() if v is not None}
+
+
+def _properties(cfgs: dict[str, MeasureConfig], model: str) -> str:
+    """The two models' properties as Markdown, headed by the file's SHA-256 (printed too)."""
+    from rich.console import Console
+
+    from armimpedance.model.properties import mujoco_properties, opensim_properties
+    from armimpedance.report.checksums import sha256
+    from armimpedance.report.model_table import properties_markdown
+
+    digest = sha256(Path(model))
+    Console(stderr=True).print(f"{model}: SHA-256 {digest}", markup=False, highlight=False)
+    first = opensim_properties(model, cfgs["opensim"].plant.body_map)
+    second = mujoco_properties(cfgs["mujoco"].plant)
+    head = f"OpenSim model `{Path(model).name}`, SHA-256 `{digest}`.\n\n"
+    return head + properties_markdown(first, second)
 
 
 def _table(rows: list[EngineComparison], title: str) -> None:
@@ -142,6 +162,8 @@ def register(app: typer.Typer) -> None:
         A posture that fails on either engine is reported and left out; exit 0 if any posture
         was compared.
         """
+        from rich.console import Console
+
         from armimpedance.cli.exits import warn
         from armimpedance.errors import ArmImpedanceError, ComputationError
         from armimpedance.model.opensim import log_to
@@ -162,7 +184,9 @@ def register(app: typer.Typer) -> None:
             cfgs = model_configs(
                 model, body_map=body_map, overrides=_overrides(floor, duration, directions, settle)
             )
-        check_output_dir(out_dir, files=("engines.csv", "opensim.log"), dirs=("figures",))
+        check_output_dir(
+            out_dir, files=("engines.csv", "engines.md", "opensim.log"), dirs=("figures",)
+        )
         if (out_dir / "engines.csv").exists() and not overwrite:
             raise ConfigError(
                 f"{out_dir / 'engines.csv'} exists; pass --overwrite to replace it or choose "
@@ -209,21 +233,15 @@ def register(app: typer.Typer) -> None:
             discard()
             error = ConfigError if codes and all(c == 2 for c in codes) else ComputationError
             raise error("no posture could be compared; nothing was written")
-        if model is None:
+        properties = ""
+        if cfgs is None:
             title, models = "small arm: fitted K, B, M on both engines", None
         else:
-            from armimpedance.report.checksums import sha256
-
-            name = Path(model).name
-            title = f"{name} on OpenSim vs MyoArm ({cfgs and cfgs['mujoco'].plant.model}) on MuJoCo"
-            models = {"mujoco": cfgs["mujoco"].plant.model if cfgs else "", "opensim": name}
-            from rich.console import Console
-
-            Console(stderr=True).print(
-                f"{model}: SHA-256 {sha256(Path(model))}", markup=False, highlight=False
-            )
+            name = Path(str(model)).name
+            title = f"{name} on OpenSim vs MyoArm on MuJoCo: fitted K, B, M"
+            models = {eng: Path(cfgs[eng].plant.model).name for eng in ENGINES}
+            properties = _properties(cfgs, str(model))
         paths = write_comparison(rows, out_dir, title=title, models=models)
+        paths.append(write_page(rows, out_dir, title=title, properties=properties))
         _table(rows, title)
-        from rich.console import Console
-
         Console(stderr=True).print(f"wrote {', '.join(str(p) for p in paths)}", markup=False)

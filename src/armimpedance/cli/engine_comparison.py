@@ -248,3 +248,42 @@ def write_comparison(
     with staged(fig_path) as tmp:
         fig.savefig(tmp, format="png", dpi=120)
     return [csv_path, fig_path]
+
+
+def write_page(
+    rows: list[EngineComparison], out: Path, *, title: str, properties: str = ""
+) -> Path:
+    """``engines.md`` under ``out``: the figure, the per-posture table (each engine's fitted
+    K, B, M against its own reference, the engines' differences) and ``properties`` (Markdown,
+    :func:`armimpedance.report.model_table.properties_markdown`), written atomically."""
+    from armimpedance.report.atomic import staged
+
+    lines = [f"# {title}", "", "![K, B, M on both engines](figures/engines.png)", ""]
+    lines += [
+        "| x, y (m) | err vs own reference K/B/M, MuJoCo (%) | same, OpenSim (%) "
+        "| fits OpenSim − MuJoCo K/B/M (%) | references OpenSim − MuJoCo K/B/M (%) "
+        "| wall MuJoCo / OpenSim (s) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+
+        def pct(vals: list[float]) -> str:
+            return " / ".join(f"{100 * v:.1f}" for v in vals)
+
+        lines.append(
+            f"| {r.target[0]:.2f}, {r.target[1]:.2f} "
+            f"| {pct([r.error['mujoco'][n] for n in 'KBM'])} "
+            f"| {pct([r.error['opensim'][n] for n in 'KBM'])} "
+            f"| {pct([r.difference(n) for n in 'KBM'])} "
+            f"| {pct([r.reference_difference(n) for n in 'KBM'])} "
+            f"| {r.seconds['mujoco']:.1f} / {r.seconds['opensim']:.1f} |"
+        )
+    lines += [
+        "",
+        "Differences are ‖OpenSim − MuJoCo‖_F / ‖MuJoCo‖_F; every matrix is in engines.csv.",
+        "",
+    ]
+    path = out / "engines.md"
+    with staged(path) as tmp:
+        tmp.write_text("\n".join(lines) + ("\n" + properties if properties else ""))
+    return path
