@@ -7,7 +7,8 @@ An OpenSim ``.osim`` file (read with the opensim API, as the file gives it) and 
   tendon slack length L_s (m), the wrapping surfaces and path points (sites) of its path, and
   which of shoulder and elbow it crosses (from the segments its path runs over);
 * per segment (humerus, ulna, radius, hand = the hand body and every body distal to it): mass
-  (kg) and the principal moments of inertia of the segment's own body (kg·m², largest first);
+  (kg) and principal moments of inertia about its centre (kg·m², largest first, the bodies
+  of the hand composed in the model's default pose);
 * the joint damping each engine applies (N·m·s/rad): MuJoCo's ``dof_damping``; on OpenSim the
   ``CoordinateLimitForce`` elements, whose damping acts only beyond their limits, so that one
   whose limit lies beyond the whole coordinate range damps everywhere in it.
@@ -60,8 +61,9 @@ class MuscleProperties:
 
 @dataclass(frozen=True)
 class Segment:
-    """A segment's mass (kg, its bodies together) and its own body's principal moments of
-    inertia about the centre of mass (kg·m², largest first)."""
+    """A segment's mass (kg) and principal moments of inertia about its centre of mass
+    (kg·m², largest first), its bodies taken together in the model's default pose (the hand:
+    the hand body and every body distal to it); ``body`` names the segment's first body."""
 
     body: str
     mass: float
@@ -131,6 +133,22 @@ def _principal(inertia: np.ndarray) -> tuple[float, float, float]:
     return (vals[0], vals[1], vals[2])
 
 
+#: (mass kg, centre of mass m, inertia about it kg·m², all in one frame) of one body
+Part = tuple[float, np.ndarray, np.ndarray]
+
+
+def _composite(parts: list[Part]) -> tuple[float, tuple[float, float, float]]:
+    """Mass (kg) and principal moments (kg·m², about the common centre of mass) of rigidly
+    joined bodies: Σ (R I Rᵀ + m(|r|²1 − r rᵀ)), r from the common centre."""
+    mass = sum(p[0] for p in parts)
+    centre = sum(p[0] * p[1] for p in parts) / mass
+    total = np.zeros((3, 3))
+    for m, c, inertia in parts:
+        r = c - centre
+        total += inertia + m * (r @ r * np.eye(3) - np.outer(r, r))
+    return float(mass), _principal(total)
+
+
 # ------------------------------------------------------------------------------ OpenSim
 def opensim_properties(
     path: str | Path, body_map: tuple[tuple[str, str], ...] = ()
@@ -179,23 +197,29 @@ def opensim_properties(
     seg_bodies = {"humerus": roles["humerus"], "ulna": roles["forearm"], "hand": roles["hand"]}
     if radius is not None:
         seg_bodies["radius"] = radius
+    state = model.initSystem()  # the default pose: where the hand's bodies sit relative
     segments = {}
     for seg in SEGMENTS:
-        if seg not in seg_bodies:
-            continue
-        body = bodies.get(seg_bodies[seg])
-        mass = float(body.getMass())
-        if seg == "hand":
-            mass = float(sum(bodies.get(b).getMass() for b in distal_bodies(model, body.getName())))
-        inertia = body.getInertia()
-        mom = [inertia.getMoments().get(k) for k in range(3)]
-        prod = [inertia.getProducts().get(k) for k in range(3)]  # xy, xz, yz
-        mat = np.array(
-            [[mom[0], prod[0], prod[1]], [prod[0], mom[1], prod[2]], [prod[1], prod[2], mom[2]]]
-        )
-        segments[seg] = Segment(body.getName(), mass, _principal(mat))
+        if seg in seg_bodies:
+            root = seg_bodies[seg]
+            members = distal_bodies(model, root) if seg == "hand" else [root]
+            parts = [_osim_part(bodies.get(b), state) for b in members]
+            segments[seg] = Segment(root, *_composite(parts))
     damping, notes = _limit_force_damping(model)
     return ModelProperties(Path(path).name, tuple(muscles), segments, damping, notes)
+
+
+def _osim_part(body: Any, state: Any) -> Part:
+    """``body``'s mass, centre and inertia about the centre in ground, at ``state``."""
+    inertia = body.getInertia()
+    (xx, yy, zz), (xy, xz, yz) = (
+        [v.get(k) for k in range(3)] for v in (inertia.getMoments(), inertia.getProducts())
+    )
+    local = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    rot = body.getTransformInGround(state).R()
+    r = np.array([[rot.get(i, j) for j in range(3)] for i in range(3)])
+    centre = body.findStationLocationInGround(state, body.getMassCenter())
+    return float(body.getMass()), np.array([centre.get(k) for k in range(3)]), r @ local @ r.T
 
 
 def _limit_force_damping(model: Any) -> tuple[dict[str, float], tuple[str, ...]]:
@@ -277,18 +301,20 @@ def mujoco_properties(plant: PlantConfig | None = None) -> ModelProperties:
                 _crosses(lvls) if lvls else (),
             )
         )
+    data = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, data)  # the model's reference pose (qpos0)
+
+    def part(b: int) -> Part:
+        r = data.ximat[b].reshape(3, 3)
+        return float(m.body_mass[b]), data.xipos[b].copy(), r @ np.diag(m.body_inertia[b]) @ r.T
+
     segments = {}
-    for seg, body in zip(
-        SEGMENTS, (lay.humerus_body, lay.forearm_body, "radius_r", lay.hand_body), strict=True
-    ):
-        if not _has_body(m, body):
-            continue
-        b = m.body(body).id
-        mass = float(m.body_mass[b])
-        if seg == "hand":
-            mass = float(sum(m.body_mass[i] for i in range(m.nbody) if _descends(m, i, b)))
-        mom = sorted((float(v) for v in m.body_inertia[b]), reverse=True)
-        segments[seg] = Segment(body, mass, (mom[0], mom[1], mom[2]))
+    names = (lay.humerus_body, lay.forearm_body, "radius_r", lay.hand_body)
+    for seg, body in zip(SEGMENTS, names, strict=True):
+        if _has_body(m, body):
+            b = m.body(body).id
+            members = [i for i in range(m.nbody) if _descends(m, i, b)] if seg == "hand" else [b]
+            segments[seg] = Segment(body, *_composite([part(i) for i in members]))
     damping = {n: float(m.dof_damping[m.joint(n).dofadr[0]]) for n in eng.damped_joints}
     note = (
         f"dof_damping as measured: the model's own × [arm] joint_damping "
