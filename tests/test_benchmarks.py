@@ -27,6 +27,7 @@ QUICK = {
     "bench_calibration.py": ["--quick"],
     "bench_cmc.py": ["--quick"],
     "bench_convergence.py": ["--quick"],
+    "bench_engine_differences.py": ["--quick"],  # MyoArm only without a MoBL-ARMS file
     "bench_engines.py": ["--quick"],
     "bench_hand_force.py": ["--quick"],
     "bench_identify.py": ["--quick"],
