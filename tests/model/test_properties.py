@@ -115,5 +115,8 @@ def test_the_sums_are_over_the_muscles_both_have(both) -> None:  # type: ignore[
     assert sums["F0 elbow"][0] == pytest.approx(elbow)
     assert sums["F0 elbow, all muscles"][0] == pytest.approx(group_forces(osim_props)["elbow"])
     assert sums["F0 elbow"][0] < sums["F0 elbow, all muscles"][0]  # BIC is unmatched
-    hand = sum(osim_props.segments[s].mass for s in ("ulna", "radius", "hand"))
+    parts = ("ulna", "radius", "proximal_row", "hand")  # the test arm's bodies from the elbow on
+    hand = sum(link.mass for link in SmallArm3D().links if link.body in parts)
     assert sums["forearm + hand mass"][0] == pytest.approx(hand)
+    whole = osim_props.segments["forearm + hand"].moments
+    assert whole[0] > sum(osim_props.segments[s].moments[0] for s in ("ulna", "radius", "hand"))

@@ -78,7 +78,9 @@ def _properties(cfgs: dict[str, MeasureConfig], model: str) -> str:
     from armimpedance.report.model_table import properties_markdown
 
     digest = sha256(Path(model))
-    Console(stderr=True).print(f"{model}: SHA-256 {digest}", markup=False, highlight=False)
+    Console(stderr=True).print(
+        f"{model}: SHA-256 {digest}", markup=False, highlight=False, soft_wrap=True
+    )
     first = opensim_properties(model, cfgs["opensim"].plant.body_map)
     second = mujoco_properties(cfgs["mujoco"].plant)
     head = f"OpenSim model `{Path(model).name}`, SHA-256 `{digest}`.\n\n"
@@ -244,4 +246,6 @@ def register(app: typer.Typer) -> None:
         paths = write_comparison(rows, out_dir, title=title, models=models)
         paths.append(write_page(rows, out_dir, title=title, properties=properties))
         _table(rows, title)
-        Console(stderr=True).print(f"wrote {', '.join(str(p) for p in paths)}", markup=False)
+        Console(stderr=True).print(
+            f"wrote {', '.join(str(p) for p in paths)}", markup=False, soft_wrap=True
+        )

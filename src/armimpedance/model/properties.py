@@ -6,7 +6,8 @@ An OpenSim ``.osim`` file (read with the opensim API, as the file gives it) and 
 * per muscle, matched by name: maximal isometric force F0 (N), optimal fibre length L0 (m),
   tendon slack length L_s (m), the wrapping surfaces and path points (sites) of its path, and
   which of shoulder and elbow it crosses (from the segments its path runs over);
-* per segment (humerus, ulna, radius, hand = the hand body and every body distal to it): mass
+* per segment (humerus, ulna, radius, hand = the hand body and every body distal to it,
+  forearm + hand = the ulna and every body distal to it): mass
   (kg) and principal moments of inertia about its centre (kg·m², largest first, the bodies
   of the hand composed in the model's default pose);
 * the joint damping each engine applies (N·m·s/rad): MuJoCo's ``dof_damping``; on OpenSim the
@@ -41,8 +42,10 @@ __all__ = [
     "opensim_properties",
 ]
 
-#: Segments reported, proximal to distal (level 1 … 4 of :func:`_level`).
-SEGMENTS = ("humerus", "ulna", "radius", "hand")
+#: Segments reported, proximal to distal; "forearm + hand" is the ulna and all distal to it.
+SEGMENTS = ("humerus", "ulna", "radius", "hand", "forearm + hand")
+#: segments made of a body and every body distal to it (the others are one body each)
+_SUBTREES = ("hand", "forearm + hand")
 
 
 @dataclass(frozen=True)
@@ -195,6 +198,7 @@ def opensim_properties(
             )
         )
     seg_bodies = {"humerus": roles["humerus"], "ulna": roles["forearm"], "hand": roles["hand"]}
+    seg_bodies["forearm + hand"] = roles["forearm"]
     if radius is not None:
         seg_bodies["radius"] = radius
     state = model.initSystem()  # the default pose: where the hand's bodies sit relative
@@ -202,7 +206,7 @@ def opensim_properties(
     for seg in SEGMENTS:
         if seg in seg_bodies:
             root = seg_bodies[seg]
-            members = distal_bodies(model, root) if seg == "hand" else [root]
+            members = distal_bodies(model, root) if seg in _SUBTREES else [root]
             parts = [_osim_part(bodies.get(b), state) for b in members]
             segments[seg] = Segment(root, *_composite(parts))
     damping, notes = _limit_force_damping(model)
@@ -309,11 +313,12 @@ def mujoco_properties(plant: PlantConfig | None = None) -> ModelProperties:
         return float(m.body_mass[b]), data.xipos[b].copy(), r @ np.diag(m.body_inertia[b]) @ r.T
 
     segments = {}
-    names = (lay.humerus_body, lay.forearm_body, "radius_r", lay.hand_body)
+    names = (lay.humerus_body, lay.forearm_body, "radius_r", lay.hand_body, lay.forearm_body)
     for seg, body in zip(SEGMENTS, names, strict=True):
         if _has_body(m, body):
             b = m.body(body).id
-            members = [i for i in range(m.nbody) if _descends(m, i, b)] if seg == "hand" else [b]
+            subtree = [i for i in range(m.nbody) if _descends(m, i, b)]
+            members = subtree if seg in _SUBTREES else [b]
             segments[seg] = Segment(body, *_composite([part(i) for i in members]))
     damping = {n: float(m.dof_damping[m.joint(n).dofadr[0]]) for n in eng.damped_joints}
     note = (

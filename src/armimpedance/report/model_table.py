@@ -28,9 +28,6 @@ def group_sums(first: ModelProperties, second: ModelProperties) -> dict[str, tup
         chosen = (m for m in p.muscles if m.name in names and joint in m.crosses)
         return sum(m.max_isometric_force / m.optimal_fibre_length for m in chosen)
 
-    def forearm_hand(p: ModelProperties) -> float:
-        return sum(p.segments[s].mass for s in ("ulna", "radius", "hand") if s in p.segments)
-
     f1, f2 = group_forces(first, names), group_forces(second, names)
     out: dict[str, tuple[float, float]] = {}
     for joint in ("shoulder", "elbow"):
@@ -39,7 +36,8 @@ def group_sums(first: ModelProperties, second: ModelProperties) -> dict[str, tup
     every = group_forces(first), group_forces(second)
     for joint in ("shoulder", "elbow"):
         out[f"F0 {joint}, all muscles"] = (every[0][joint], every[1][joint])
-    out["forearm + hand mass"] = (forearm_hand(first), forearm_hand(second))
+    whole = "forearm + hand"
+    out[f"{whole} mass"] = (first.segments[whole].mass, second.segments[whole].mass)
     return out
 
 
