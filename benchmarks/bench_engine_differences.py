@@ -9,8 +9,9 @@ the configuration apart, one change at a time, at the same postures:
 * MyoArm as ``run`` measures it; with Hill muscles; with Hill and the floor 0.02 (the file's
   muscle model and floor, MyoArm's damping × 0.15 kept); the same with MyoArm's own damping
   (× 1); and with no joint damping (× 0: the muscles' share of B);
-* the file as ``run`` measures it, and with the damping of its ``CoordinateLimitForce``
-  elements set to 0 (a copy in a temporary directory: what its joint damping adds to B).
+* the file as ``run`` measures it; with the damping of its ``CoordinateLimitForce`` elements
+  set to 0 (what its joint damping adds to B); and also with its Millard muscles'
+  ``fiber_damping`` set to 0 (copies in a temporary directory).
 
 For each, the mean diagonal of K_ref (N/m), B_ref (N·s/m) and Λ (kg) at each posture, and the
 file's over MyoArm's. The model properties behind them: ``compare-engines --model`` (its
@@ -72,8 +73,10 @@ def references(cfg: MeasureConfig, postures: tuple[tuple[float, float], ...]) ->
     return np.array(out)
 
 
-def undamped_copy(model: Path, folder: Path) -> Path:
-    """A copy of ``model`` under ``folder`` with every CoordinateLimitForce's damping 0."""
+def undamped_copy(model: Path, folder: Path, what: str) -> Path:
+    """A copy of ``model`` under ``folder`` with ``what`` set to 0: "limits" every
+    CoordinateLimitForce's damping, "fibres" every Millard2012EquilibriumMuscle's
+    ``fiber_damping`` (as well)."""
     import opensim as osim
     from armimpedance.model.opensim.io import configure_logging, load_model
 
@@ -84,7 +87,10 @@ def undamped_copy(model: Path, folder: Path) -> Path:
         force = osim.CoordinateLimitForce.safeDownCast(fs.get(i))
         if force is not None:
             force.setDamping(0.0)
-    path = folder / f"undamped_{model.name}"
+        muscle = osim.Millard2012EquilibriumMuscle.safeDownCast(fs.get(i))
+        if muscle is not None and what == "fibres":
+            muscle.setFiberDamping(0.0)
+    path = folder / f"{what}_{model.name}"
     m.printToXML(str(path))
     return path
 
@@ -104,11 +110,13 @@ def main() -> None:
         )
     if args.model:
         with tempfile.TemporaryDirectory() as tmp:
+            name, source = Path(args.model).name, Path(args.model)
             for label, path in (
-                (f"{Path(args.model).name} as run (Hill, floor 0.02, its damping)", args.model),
+                (f"{name} as run (Hill, floor 0.02, its damping)", args.model),
+                (f"{name}, limit-force damping 0", undamped_copy(source, Path(tmp), "limits")),
                 (
-                    f"{Path(args.model).name}, limit-force damping 0",
-                    undamped_copy(Path(args.model), Path(tmp)),
+                    f"{name}, limit-force and fibre damping 0",
+                    undamped_copy(source, Path(tmp), "fibres"),
                 ),
             ):
                 overrides = {"engine.name": "opensim", "engine.model": str(path)}

@@ -51,7 +51,7 @@ _SUBTREES = ("hand", "forearm + hand")
 @dataclass(frozen=True)
 class MuscleProperties:
     """One muscle: F0 (N), L0 (m), L_s (m), wrapping surfaces and path sites of its path (counts),
-    and the joints it crosses (a subset of ("shoulder", "elbow"))."""
+    the joints it crosses (a subset of ("shoulder", "elbow"))."""
 
     name: str
     max_isometric_force: float
@@ -60,6 +60,8 @@ class MuscleProperties:
     wrap_objects: int
     path_points: int
     crosses: tuple[str, ...]
+    #: maximal contraction velocity, L0/s (the force–velocity curve's scale: B ∝ F/(vmax·L0))
+    max_velocity: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -195,6 +197,7 @@ def opensim_properties(
                 int(gp.getWrapSet().getSize()),
                 int(points.getSize()),
                 _crosses([level.get(b, 0) for b in bodies_on]),
+                float(mus.getMaxContractionVelocity()),
             )
         )
     seg_bodies = {"humerus": roles["humerus"], "ulna": roles["forearm"], "hand": roles["hand"]}
@@ -303,6 +306,7 @@ def mujoco_properties(plant: PlantConfig | None = None) -> ModelProperties:
                 wraps,
                 sites,
                 _crosses(lvls) if lvls else (),
+                float(m.actuator_gainprm[act, 6]),  # MuJoCo's vmax, L0/s
             )
         )
     data = mujoco.MjData(m)
