@@ -89,6 +89,10 @@ def undamped_copy(model: Path, folder: Path, what: str) -> Path:
             force.setDamping(0.0)
         muscle = osim.Millard2012EquilibriumMuscle.safeDownCast(fs.get(i))
         if muscle is not None and what == "fibres":
+            # rigid first, as the engine makes it (an undamped elastic-tendon Millard muscle
+            # needs a minimum activation ≥ 0.01, which the file does not set)
+            muscle.set_ignore_tendon_compliance(True)
+            muscle.set_ignore_activation_dynamics(True)
             muscle.setFiberDamping(0.0)
     path = folder / f"{what}_{model.name}"
     m.printToXML(str(path))
