@@ -10,6 +10,7 @@ import pytest
 
 osim = pytest.importorskip("opensim", reason="the opensim package cannot be imported here")
 
+from armimpedance.config import load_config  # noqa: E402
 from armimpedance.model.arms.small_arm_3d import SmallArm3D  # noqa: E402
 from armimpedance.model.mujoco.myoarm import ARM_MUSCLES  # noqa: E402
 from armimpedance.model.opensim.small_arm_3d import build_small_arm_3d  # noqa: E402
@@ -46,7 +47,7 @@ def arm_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def both(arm_file: Path):  # type: ignore[no-untyped-def]
-    return opensim_properties(arm_file), mujoco_properties()
+    return opensim_properties(arm_file), mujoco_properties(load_config().measure_config().plant)
 
 
 def test_the_file_properties_are_the_arm_data(both) -> None:  # type: ignore[no-untyped-def]

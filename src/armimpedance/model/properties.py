@@ -259,19 +259,15 @@ def _limit_force_damping(model: Any) -> tuple[dict[str, float], tuple[str, ...]]
 
 
 # ------------------------------------------------------------------------------- MuJoCo
-def mujoco_properties(plant: PlantConfig | None = None) -> ModelProperties:
-    """The properties of the MuJoCo arm ``plant`` builds (default MyoArm as configured by
-    ``armimpedance run``: :func:`armimpedance.config.load_config`), read off the compiled
-    model the measurement uses."""
+def mujoco_properties(plant: PlantConfig) -> ModelProperties:
+    """The properties of the MuJoCo arm ``plant`` builds, read off the compiled model the
+    measurement uses (MyoArm as ``run`` measures it: ``load_config().measure_config().plant``,
+    which carries its calibrated joint damping)."""
     import mujoco
 
     from armimpedance.model.mujoco.statics import _descends
     from armimpedance.model.registry import build_engine
 
-    if plant is None:
-        from armimpedance.config import load_config
-
-        plant = load_config().measure_config().plant
     eng: Any = build_engine(plant)
     m, lay = eng.model, eng.layout
     levels = [(lay.humerus_body, 1), (lay.forearm_body, 2), ("radius_r", 3), (lay.hand_body, 4)]
