@@ -20,7 +20,8 @@ file's over MyoArm's. The model properties behind them: ``compare-engines --mode
     python benchmarks/bench_engine_differences.py [--model MOBL_ARMS.osim] [--quick]
 
 (``--model`` or ``ARMIMPEDANCE_MOBL_ARMS``; without a file only MyoArm's rows are printed;
-``--quick``: one posture.) Prints a markdown table; docs/opensim.md quotes it with the date.
+``--quick``: one posture, MyoArm's first and last rows.) Prints a markdown table;
+docs/opensim.md quotes it with the date.
 """
 
 from __future__ import annotations
@@ -107,7 +108,8 @@ def main() -> None:
     postures = DEFAULT_POSTURES[:1] if args.quick else DEFAULT_POSTURES
     rows: list[tuple[str, np.ndarray]] = []
     t0 = time.process_time()
-    for label, keys in MYOARM_VARIANTS:
+    variants = MYOARM_VARIANTS[::4] if args.quick else MYOARM_VARIANTS  # quick: first, last
+    for label, keys in variants:
         overrides = {"engine.name": "mujoco", "engine.model": MYOARM, **keys}
         rows.append(
             (label, references(load_config(overrides=overrides).measure_config(), postures))

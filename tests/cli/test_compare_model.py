@@ -146,7 +146,7 @@ def test_compare_engines_model_on_the_3d_test_arm_file(tmp_path: Path, monkeypat
     monkeypatch.chdir(tmp_path)
     out = tmp_path / "cmp"
     result = _invoke("--model", str(path), "--out", str(out), "--postures", "0.23,0.33",
-                     "--duration", "0.4", "--directions", "3", "--settle", "0.3")  # fmt: skip
+                     "--duration", "0.3", "--directions", "3", "--settle", "0.2")  # fmt: skip
     assert result.exit_code == 0, result.output
     assert sorted(p.name for p in out.iterdir()) == [
         "engines.csv", "engines.md", "figures", "opensim.log"
