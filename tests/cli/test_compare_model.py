@@ -180,3 +180,26 @@ def test_a_model_lacking_a_role_is_refused_and_leaves_nothing(tmp_path: Path) ->
     line = _one_error_line(result.stderr)
     assert "lacks the hand" in line and "body_map" in line
     assert not out.exists()
+
+
+@needs_opensim
+def test_the_measurements_stay_when_the_properties_cannot_be_read(
+    tmp_path: Path, monkeypatch
+) -> None:
+    import armimpedance.cli.compare as compare
+
+    path = tmp_path / "arm.osim"
+    path.write_text("<OpenSimDocument><Model/></OpenSimDocument>")  # checked, never built
+    monkeypatch.setattr(compare, "compare_model", lambda cfgs, pts, on_failure: [_row(1)])
+
+    def unreadable(cfgs, model):  # type: ignore[no-untyped-def]
+        raise RuntimeError("no muscles here")
+
+    monkeypatch.setattr(compare, "_properties", unreadable)
+    out = tmp_path / "cmp"
+    result = _invoke("--model", str(path), "--out", str(out), "--postures", "0.2,0.31")
+    assert result.exit_code == 0, result.output
+    assert "properties could not be read" in result.stderr and "no muscles here" in result.stderr
+    df = pd.read_csv(out / "engines.csv")
+    assert list(df["opensim_model"]) == ["arm.osim"] and len(df) == 1
+    assert "Model properties" not in (out / "engines.md").read_text()

@@ -242,8 +242,12 @@ def register(app: typer.Typer) -> None:
             name = Path(str(model)).name
             title = f"{name} on OpenSim vs MyoArm on MuJoCo: fitted K, B, M"
             models = {eng: Path(cfgs[eng].plant.model).name for eng in ENGINES}
-            properties = _properties(cfgs, str(model))
         paths = write_comparison(rows, out_dir, title=title, models=models)
+        if cfgs is not None:  # after the measurements are on disk: a failure here loses none
+            try:
+                properties = _properties(cfgs, str(model))
+            except Exception as exc:
+                warn(f"the models' properties could not be read ({type(exc).__name__}: {exc})")
         paths.append(write_page(rows, out_dir, title=title, properties=properties))
         _table(rows, title)
         Console(stderr=True).print(
