@@ -16,12 +16,13 @@ one client can feed at :data:`CPU_PER_CONDITION` s of worker CPU per condition. 
 is killed (SIGKILL) part-way, resumed, and checked: nothing recorded was recomputed, and the
 condition files and ``sweep.nc`` are those of the uninterrupted run, bit for bit.
 
-    python benchmarks/bench_scale.py [--sizes 1000 10000] [--kill 10000] [--quick]
+    python benchmarks/bench_scale.py [--sizes 1000 10000] [--per-task 1 25] [--kill 10000] [--quick]
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import resource
@@ -75,6 +76,7 @@ def _config(n: int, mode: str):  # type: ignore[no-untyped-def]
             "sweep.grid": {"kind": "points", "points": points},
             "sweep.store_writes": mode,
             "sweep.task_unit": "condition",
+            "sweep.conditions_per_task": int(os.environ.get("BENCH_SCALE_PER_TASK", "1")),
         }
     )
 
@@ -225,6 +227,9 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="*", default=[1000, 10000])
     ap.add_argument("--kill", type=int, default=10000, help="conditions of the killed sweep")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--per-task", type=int, nargs="*", default=[1, 25], help="conditions per task to compare"
+    )
     ap.add_argument("--quick", action="store_true", help="smoke run: 40 conditions")
     ap.add_argument("--one", nargs=4, metavar=("ADDRESS", "N", "MODE", "OUT"))
     ap.add_argument("--scheduler-pid", type=int, default=0)
@@ -237,6 +242,7 @@ def main() -> None:
         combine_one(int(args.combine[0]), args.combine[1], Path(args.combine[2]))
         return
     sizes, kill = ([40], 40) if args.quick else (args.sizes, args.kill)
+    per_tasks = [1, 8] if args.quick else args.per_task
     tmp = Path(tempfile.mkdtemp(prefix="bench_scale-"))
     env = dict(os.environ)
     src = str(HERE.parent / "src")
@@ -255,41 +261,46 @@ def main() -> None:
             f"{size} B per condition file, {args.workers} loopback workers"
         )
         head = (
-            f"{'N':>6} {'mode':>7} {'wall s':>6} {'client ms/c':>11} {'net':>6} "
+            f"{'N':>6} {'per':>4} {'mode':>7} {'wall s':>6} {'client ms/c':>11} {'net':>6} "
             f"{'sched ms/c':>10} {'net':>6} {'client B/c':>10} {'client MiB':>10} "
             f"{'comb s':>6} {'comb MiB':>8} {'cores fed':>9}"
         )
         print(head)
-        runs: dict[tuple[int, str], Path] = {}
-        for n in sizes:
-            for mode in ("workers", "client"):
-                out = tmp / f"{mode}-{n}"
-                one = ["--one", address, str(n), mode, str(out), "--scheduler-pid", str(spid)]
-                r = _child(*one, env=env)
-                c = _child("--combine", str(n), mode, str(out), env=env)
-                runs[(n, mode)] = out
-                wall = float(r["wall"])  # type: ignore[arg-type]
-                per = float(r["client_cpu"]) / n  # type: ignore[arg-type]
-                sched = float(r["scheduler_cpu"]) / n  # type: ignore[arg-type]
-                net = per - float(r["idle_client"]) * wall / n  # type: ignore[arg-type]
-                snet = sched - float(r["idle_scheduler"]) * wall / n  # type: ignore[arg-type]
-                fed = CPU_PER_CONDITION / max(net, snet, 1e-9)
-                written = int(r["client_write_bytes"]) / n  # type: ignore[call-overload]
-                print(
-                    f"{n:6d} {r['mode']:>7} {wall:6.0f} {per * 1e3:11.2f} {net * 1e3:6.2f} "
-                    f"{sched * 1e3:10.2f} {snet * 1e3:6.2f} {written:10.0f} "
-                    f"{r['peak_rss_mib']:10.0f} {c['combine_s']:6.0f} {c['rss']:8.0f} {fed:9.0f}",
-                    flush=True,
-                )
-                if r["counts"] != {"done": n}:
-                    raise SystemExit(f"not every condition was done: {r['counts']}")
+        runs: dict[tuple[int, str, int], Path] = {}
+        for n, k, mode in itertools.product(sizes, per_tasks, ("workers", "client")):
+            env["BENCH_SCALE_PER_TASK"] = str(k)
+            out = tmp / f"{mode}-{n}-{k}"
+            one = ["--one", address, str(n), mode, str(out), "--scheduler-pid", str(spid)]
+            r = _child(*one, env=env)
+            c = _child("--combine", str(n), mode, str(out), env=env)
+            runs[(n, mode, k)] = out
+            wall = float(r["wall"])  # type: ignore[arg-type]
+            per = float(r["client_cpu"]) / n  # type: ignore[arg-type]
+            sched = float(r["scheduler_cpu"]) / n  # type: ignore[arg-type]
+            net = per - float(r["idle_client"]) * wall / n  # type: ignore[arg-type]
+            snet = sched - float(r["idle_scheduler"]) * wall / n  # type: ignore[arg-type]
+            fed = CPU_PER_CONDITION / max(net, snet, 1e-9)
+            written = int(r["client_write_bytes"]) / n  # type: ignore[call-overload]
+            print(
+                f"{n:6d} {k:4d} {r['mode']:>7} {wall:6.0f} {per * 1e3:11.2f} {net * 1e3:6.2f} "
+                f"{sched * 1e3:10.2f} {snet * 1e3:6.2f} {written:10.0f} "
+                f"{r['peak_rss_mib']:10.0f} {c['combine_s']:6.0f} {c['rss']:8.0f} {fed:9.0f}",
+                flush=True,
+            )
+            if r["counts"] != {"done": n}:
+                raise SystemExit(f"not every condition was done: {r['counts']}")
         print(
+            "per: conditions per task ([sweep] conditions_per_task); "
             "ms/c: CPU per condition of the client process and of the scheduler; net: less "
             f"their idle rate (measured {env['BENCH_SCALE_IDLE']} s before each run) times the "
             "wall time; cores fed: 1.47 s of worker CPU per condition / the larger net cost"
         )
         if kill:
-            _kill_and_resume(kill, address, spid, tmp, env, runs.get((kill, "workers")))
+            # the uninterrupted run to compare with ran as the killed one does (its config,
+            # conditions_per_task included, is in sweep.nc)
+            env["BENCH_SCALE_PER_TASK"] = str(max(per_tasks))
+            whole = runs.get((kill, "workers", max(per_tasks)))
+            _kill_and_resume(kill, address, spid, tmp, env, whole)
     finally:
         for p in procs:
             p.send_signal(signal.SIGTERM)

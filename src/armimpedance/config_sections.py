@@ -412,6 +412,13 @@ class SweepSection(_Section):
     task_unit: Literal["trial", "condition"] = Field(
         "trial", description="one dask task per trial, or per condition (execution)"
     )
+    conditions_per_task: int = Field(
+        1,
+        ge=1,
+        le=10_000,
+        description="conditions in one task when task_unit = condition: fewer, longer tasks "
+        "cost the client and the scheduler less per condition (execution)",
+    )
     connect_timeout: float = Field(
         15.0,
         ge=1,

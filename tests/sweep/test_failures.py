@@ -65,11 +65,50 @@ def test_failing_tasks_are_retried_then_recorded_and_the_sweep_goes_on(
     assert [c.posture for c in Sweep(cfg, tmp_path / "out").todo] == ["g001", "g002"]
 
 
+def test_in_a_task_of_several_conditions_a_failing_one_fails_alone(
+    tmp_path: Path, cluster: str
+) -> None:
+    """``conditions_per_task`` = 3, all three conditions in one task: g001 raises every time
+    (tried twice, then failed with its error), g002 raises once (its retry succeeds); g000 and
+    g002 are done, their numbers those of one task each, and a rerun tries only g001."""
+    cfg = load_config(
+        overrides={**OVERRIDES, "sweep.task_unit": "condition", "sweep.conditions_per_task": 3}
+    )
+    attempts = tmp_path / "attempts"
+    attempts.mkdir()
+
+    def flaky(cond, config):  # type: ignore[no-untyped-def]
+        tried = len(list(attempts.glob(f"{cond.posture}-*")))
+        (attempts / f"{cond.posture}-{tried}-{os.getpid()}").touch()
+        if cond.posture == "g001" or (cond.posture == "g002" and tried == 0):
+            raise RuntimeError("boom")
+        return run_condition(cond, config)
+
+    ds = Sweep(cfg, tmp_path / "out").run(scheduler=cluster, task=flaky)
+    status = _statuses(tmp_path / "out")
+    assert status["g000"]["status"] == status["g002"]["status"] == "done"
+    assert status["g001"]["status"] == "failed" and "RuntimeError: boom" in status["g001"]["error"]
+    pids = {p.name.split("-")[2] for p in attempts.iterdir()}
+    assert len(pids) == 1  # one task ran them all, on one worker
+    assert _tries(attempts) == {"g000": 1, "g001": 2, "g002": 2}
+    for cond in sweep_conditions(cfg):
+        if cond.posture == "g001":
+            continue
+        clean = run_condition(cond, cfg)
+        assert clean.dataset is not None
+        got = ds.sel(posture=cond.posture, co_contraction=cond.level, variant=cond.variant)
+        np.testing.assert_array_equal(got["K"].values, clean.dataset["K"].values[0])
+    assert np.isnan(ds["K"].sel(posture="g001").values).all()
+    assert [c.posture for c in Sweep(cfg, tmp_path / "out").todo] == ["g001"]
+
+
 def _tries(attempts: Path) -> dict[str, int]:
-    """How often each ``<posture>-t<trial>`` went through the injected trial function."""
+    """How often each ``<posture>-t<trial>`` (or ``<posture>``) went through the injected
+    function."""
     tried: dict[str, int] = {}
     for p in attempts.iterdir():
-        key = "-".join(p.name.split("-")[:2])
+        parts = p.name.split("-")
+        key = "-".join(parts[:2]) if parts[1].startswith("t") else parts[0]
         tried[key] = tried.get(key, 0) + 1
     return tried
 

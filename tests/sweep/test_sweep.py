@@ -296,11 +296,14 @@ def test_one_task_per_condition_gives_the_same_numbers_bit_for_bit(
     swept, config_file, cluster
 ) -> None:
     """The default, one task per trial (settle → 9 trials on any worker → fit), and one task
-    per condition give the same results."""
+    per three conditions (``conditions_per_task``; 16 conditions: the last task holds one)
+    give the same results."""
     from armimpedance.sweep.store import sweep_id
 
     _, ref = swept
-    cfg = load_config(config_file, overrides={"sweep.task_unit": "condition"})
+    cfg = load_config(
+        config_file, overrides={"sweep.task_unit": "condition", "sweep.conditions_per_task": 3}
+    )
     assert sweep_id(cfg) == sweep_id(load_config(config_file))  # an execution choice only
     ds = ai.sweep(cfg, scheduler=cluster)
     assert json.loads(ds.attrs["failed"]).keys() == json.loads(ref.attrs["failed"]).keys()

@@ -35,6 +35,7 @@ from armimpedance.config_cluster import ClusterSection
 from armimpedance.errors import ComputationError, ConfigError, StoreError
 from armimpedance.report.writable import check_output_dir
 from armimpedance.sweep.applied import check_engine
+from armimpedance.sweep.batched import batches, run_batch
 from armimpedance.sweep.cluster import batch_cluster, local_cluster
 from armimpedance.sweep.combine import combine, failures_attr, to_axes
 from armimpedance.sweep.conditions import Condition, sweep_conditions
@@ -284,29 +285,45 @@ class Sweep:
             results = _gathered(client, batch, direct=self._cluster is not None)
             with self.store.batch() if self.store else contextlib.nullcontext():
                 for fut in batch:
-                    cond = futures.pop(fut)
-                    ended.append((cond.label, self._collect(fut, results.get(fut.key), cond)))
+                    conds = futures.pop(fut)
+                    ended += self._collect(fut, results.get(fut.key), conds)
                     fut.release()
             if progress:
                 for label, status in ended:
                     progress(label, status)
 
-    def _collect(self, fut: Any, result: Any, cond: Condition) -> str:
-        """Record one finished future and its ``result`` (None: fetched here); whatever goes
-        wrong is that condition's failure."""
+    def _collect(self, fut: Any, result: Any, conds: list[Condition]) -> list[tuple[str, str]]:
+        """Record one finished future, the task of ``conds``, and its ``result`` (None: fetched
+        here): label → status of each; whatever goes wrong is those conditions' failure."""
         try:
             if fut.status == "finished":
-                return self._record(fut.result() if result is None else result)
-            exc = fut.exception()  # None if dask cancelled it (a lost scheduler connection)
-            message = f"{type(exc).__name__}: {exc}" if exc is not None else CANCELLED
-        except Exception as exc:  # a result that cannot be received or stored
+                got = fut.result() if result is None else result
+                outcomes = got if isinstance(got, list) else [got]
+                labels = [c.label for c in conds]
+                if [getattr(o, "label", None) for o in outcomes] == labels:
+                    return [(o.label, self._record_one(o)) for o in outcomes]
+                message = "StoreError: the worker sent results of other conditions than its task's"
+            else:
+                exc = fut.exception()  # None if dask cancelled it (a lost scheduler connection)
+                message = f"{type(exc).__name__}: {exc}" if exc is not None else CANCELLED
+        except Exception as exc:  # a result that cannot be received
             message = f"{type(exc).__name__}: {exc}"
-        self._fail(cond.label, message)
-        return "failed"
+        for c in conds:
+            self._fail(c.label, message)
+        return [(c.label, "failed") for c in conds]
 
-    def _submit_all(self, client: Any, task: Task, sink: Sink | None) -> dict[Any, Condition]:
-        """Submit every condition to do; future of its ConditionOutcome → condition (stored on
-        the worker as ``sink`` says, when there is a store)."""
+    def _record_one(self, outcome: ConditionOutcome) -> str:
+        """Record ``outcome``; one that cannot be stored is that condition's failure."""
+        try:
+            return self._record(outcome)
+        except Exception as exc:
+            self._fail(outcome.label, f"{type(exc).__name__}: {exc}")
+            return "failed"
+
+    def _submit_all(self, client: Any, task: Task, sink: Sink | None) -> dict[Any, list[Condition]]:
+        """Submit every condition to do; future of its ConditionOutcome (or of a list of them,
+        ``conditions_per_task`` > 1) → its conditions (stored on the worker as ``sink`` says,
+        when there is a store)."""
         cfg, retries = self.config, self.config.sweep.retries
         keys = [f"{self.id}-{c.label}" for c in self.todo]
         # The configuration travels once per worker, not with each task: the result of a
@@ -316,10 +333,18 @@ class Sweep:
         if cfg.sweep.task_unit == "condition" or task is not run_condition:
             # One graph for all (client.map): far cheaper per condition than one submit each.
             fn = task if sink is None else functools.partial(delivered, task, sink)
+            per = cfg.sweep.conditions_per_task
+            if per > 1:
+                groups = batches(self.todo, per)
+                bkeys = [f"{self.id}-{g[0].label}+{len(g)}" for g in groups]
+                n = len(groups)
+                futs = client.map(run_batch, [fn] * n, groups, [shared] * n, [retries] * n,
+                                  key=bkeys, retries=retries)  # fmt: skip
+                return dict(zip(futs, groups, strict=True))
             futs = client.map(fn, self.todo, [shared] * len(keys), key=keys, retries=retries)
-            return dict(zip(futs, self.todo, strict=True))
+            return {f: [c] for f, c in zip(futs, self.todo, strict=True)}
         return {
-            self._submit_trials(client, c, key, shared, sink): c
+            self._submit_trials(client, c, key, shared, sink): [c]
             for c, key in zip(self.todo, keys, strict=True)
         }
 

@@ -45,6 +45,7 @@ _EXECUTION_KEYS: dict[str, Any] = {
     "sweep": {
         "retries",
         "task_unit",
+        "conditions_per_task",
         "max_conditions",
         "connect_timeout",
         "worker_wait",

@@ -1,0 +1,52 @@
+"""Several conditions in one task (``[sweep] conditions_per_task``): the grouping and what a
+task of them returns, without dask (the sweep on a cluster: test_failures, test_sweep)."""
+
+from __future__ import annotations
+
+import pytest
+
+from armimpedance.config import load_config
+from armimpedance.errors import ConfigError
+from armimpedance.sweep.batched import batches, run_batch
+from armimpedance.sweep.conditions import sweep_conditions
+from armimpedance.sweep.store import sweep_id
+from armimpedance.sweep.task import ConditionOutcome
+
+POINTS = {"kind": "points", "points": [[0.2 + 0.01 * i, 0.3] for i in range(7)]}
+
+
+def test_groups_keep_the_order_and_the_last_is_shorter() -> None:
+    conds = sweep_conditions(load_config(overrides={"sweep.grid": POINTS}))
+    groups = batches(conds, 3)
+    assert [len(g) for g in groups] == [3, 3, 1]
+    assert [c for g in groups for c in g] == conds
+    assert batches(conds, 100) == [conds]
+    with pytest.raises(ValueError, match="≥ 1"):
+        batches(conds, 0)
+
+
+def test_a_condition_that_raises_is_retried_then_failed_and_the_others_go_on() -> None:
+    conds = sweep_conditions(load_config(overrides={"sweep.grid": POINTS}))[:3]
+    calls: list[str] = []
+
+    def fn(cond, config):  # type: ignore[no-untyped-def]
+        calls.append(cond.label)
+        if cond is conds[1]:
+            raise RuntimeError("boom")
+        return ConditionOutcome(cond.label, "done", None, "", 1.0, 1.0, 0)
+
+    out = run_batch(fn, conds, None, retries=2)
+    assert [o.label for o in out] == [c.label for c in conds]
+    assert [o.status for o in out] == ["done", "failed", "done"]
+    assert out[1].error == "RuntimeError: boom" and out[1].dataset is None
+    assert calls.count(conds[1].label) == 3 and calls.count(conds[0].label) == 1
+
+
+def test_the_grouping_is_an_execution_choice_and_is_bounded() -> None:
+    """A stored sweep resumes with another ``conditions_per_task``; 0 and 10⁵ are refused."""
+    base = load_config(overrides={"sweep.grid": POINTS})
+    grouped = load_config(overrides={"sweep.grid": POINTS, "sweep.conditions_per_task": 50})
+    assert sweep_id(grouped) == sweep_id(base)
+    for bad in (0, 100_000):
+        with pytest.raises(ConfigError, match="conditions_per_task"):
+            load_config(overrides={"sweep.conditions_per_task": bad})
