@@ -16,7 +16,8 @@ one client can feed at :data:`CPU_PER_CONDITION` s of worker CPU per condition. 
 is killed (SIGKILL) part-way, resumed, and checked: nothing recorded was recomputed, and the
 condition files and ``sweep.nc`` are those of the uninterrupted run, bit for bit.
 
-    python benchmarks/bench_scale.py [--sizes 1000 10000] [--per-task 1 25] [--kill 10000] [--quick]
+    python benchmarks/bench_scale.py [--sizes 1000 10000] [--per-task 1 25] [--modes workers client]
+        [--kill 10000] [--no-combine] [--quick]
 """
 
 from __future__ import annotations
@@ -227,6 +228,10 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="*", default=[1000, 10000])
     ap.add_argument("--kill", type=int, default=10000, help="conditions of the killed sweep")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--modes", nargs="*", default=["workers", "client"], help="store_writes")
+    ap.add_argument(
+        "--no-combine", action="store_true", help="leave sweep.nc out (≈ 20 ms per condition)"
+    )
     ap.add_argument(
         "--per-task", type=int, nargs="*", default=[1, 25], help="conditions per task to compare"
     )
@@ -267,12 +272,16 @@ def main() -> None:
         )
         print(head)
         runs: dict[tuple[int, str, int], Path] = {}
-        for n, k, mode in itertools.product(sizes, per_tasks, ("workers", "client")):
+        for n, k, mode in itertools.product(sizes, per_tasks, args.modes):
             env["BENCH_SCALE_PER_TASK"] = str(k)
             out = tmp / f"{mode}-{n}-{k}"
             one = ["--one", address, str(n), mode, str(out), "--scheduler-pid", str(spid)]
             r = _child(*one, env=env)
-            c = _child("--combine", str(n), mode, str(out), env=env)
+            c = (
+                {"combine_s": float("nan"), "rss": float("nan")}
+                if args.no_combine
+                else _child("--combine", str(n), mode, str(out), env=env)
+            )
             runs[(n, mode, k)] = out
             wall = float(r["wall"])  # type: ignore[arg-type]
             per = float(r["client_cpu"]) / n  # type: ignore[arg-type]

@@ -203,6 +203,13 @@ def test_an_interrupt_after_the_results_were_written_says_kept(
     assert not _temporaries(out)
 
 
+def _terminated(result) -> str:  # type: ignore[no-untyped-def]
+    """The closing line of a command that SIGTERM ended (exit 143, no traceback)."""
+    assert result.exit_code == 128 + signal.SIGTERM, result.output
+    assert "Traceback" not in result.stderr
+    return str(result.stderr.strip().splitlines()[-1])  # after the progress lines
+
+
 def test_sigterm_that_a_library_turned_into_its_own_error_ends_as_terminated(
     tmp_path: Path, tiny: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -221,10 +228,7 @@ def test_sigterm_that_a_library_turned_into_its_own_error_ends_as_terminated(
 
     monkeypatch.setattr(report, "make_figures", drawn)
     out = tmp_path / "res"
-    result = _run(tiny, out)
-    assert result.exit_code == 128 + signal.SIGTERM, result.output
-    assert "Traceback" not in result.stderr
-    line = result.stderr.strip().splitlines()[-1]  # after the progress lines
+    line = _terminated(_run(tiny, out))
     assert line.startswith(f"terminated (SIGTERM); finished results are kept ({out}/impedance.nc")
     assert "postures" not in line and "figures or report failed" not in line
     assert read_results(out).sizes["condition"] == 1
@@ -247,10 +251,7 @@ def test_sigterm_between_the_results_and_the_stores_removal_names_only_the_resul
 
     monkeypatch.setattr(report, "write_results", written)
     out = tmp_path / "res"
-    result = _run(tiny, out)
-    assert result.exit_code == 128 + signal.SIGTERM, result.output
-    assert "Traceback" not in result.stderr
-    line = result.stderr.strip().splitlines()[-1]  # after the progress lines
+    line = _terminated(_run(tiny, out))
     assert (
         line
         == f"terminated (SIGTERM); finished results are kept ({out}/impedance.nc, impedance.csv)"

@@ -3,8 +3,9 @@
 Both task graphs (docs/sweep.md, Execution): one task per condition (a custom ``task``, which
 ``Sweep.run`` always runs per condition) and the default one task per trial (settle → nine
 trials → finish), into which a failure is injected by replacing the trial function the sweep
-submits. The injected functions are defined inside the tests, so that dask ships them by value
-to the worker processes of the shared cluster (tests/sweep/conftest.py).
+submits (``sweep.submission.condition_trial``); and several conditions per task. The injected
+functions are defined inside the tests, so that dask ships them by value to the worker
+processes of the shared cluster (tests/sweep/conftest.py).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import pytest
 
 from armimpedance.config import load_config
 from armimpedance.errors import ComputationError
-from armimpedance.sweep import Sweep, distributed
+from armimpedance.sweep import Sweep, submission
 from armimpedance.sweep.conditions import sweep_conditions
 from armimpedance.sweep.task import run_condition
 
@@ -124,7 +125,7 @@ def test_a_failing_trial_task_fails_its_condition_and_a_retried_one_changes_noth
     assert cfg.sweep.task_unit == "trial" and cfg.sweep.retries == 1
     attempts = tmp_path / "attempts"
     attempts.mkdir()
-    trial = distributed.condition_trial
+    trial = submission.condition_trial
 
     def injected(prior, config, index):  # type: ignore[no-untyped-def]
         name = f"{prior.cond.posture}-t{index}"
@@ -136,7 +137,7 @@ def test_a_failing_trial_task_fails_its_condition_and_a_retried_one_changes_noth
             raise RuntimeError("boom")
         return trial(prior, config, index)
 
-    monkeypatch.setattr(distributed, "condition_trial", injected)
+    monkeypatch.setattr(submission, "condition_trial", injected)
     ds = Sweep(cfg, tmp_path / "out").run(scheduler=cluster)
     status = _statuses(tmp_path / "out")
     assert status["g000"]["status"] == status["g002"]["status"] == "done"
@@ -169,7 +170,7 @@ def test_a_trial_that_kills_its_worker_fails_its_condition_with_killed_worker(
     )
     attempts = tmp_path / "attempts"
     attempts.mkdir()
-    trial = distributed.condition_trial
+    trial = submission.condition_trial
 
     def injected(prior, config, index):  # type: ignore[no-untyped-def]
         name = f"{prior.cond.posture}-t{index}"
@@ -178,7 +179,7 @@ def test_a_trial_that_kills_its_worker_fails_its_condition_with_killed_worker(
             os._exit(3)
         return trial(prior, config, index)
 
-    monkeypatch.setattr(distributed, "condition_trial", injected)
+    monkeypatch.setattr(submission, "condition_trial", injected)
     with pytest.raises(ComputationError, match="no condition of the sweep could be measured"):
         Sweep(cfg, tmp_path / "out").run(scheduler=cluster)
     (status,) = _statuses(tmp_path / "out").values()

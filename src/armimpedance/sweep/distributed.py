@@ -19,7 +19,6 @@ scheduler (trusted: dask pickles) is reached within a bound, and has a worker wi
 from __future__ import annotations
 
 import contextlib
-import functools
 import hashlib
 import json
 import os
@@ -35,23 +34,20 @@ from armimpedance.config_cluster import ClusterSection
 from armimpedance.errors import ComputationError, ConfigError, StoreError
 from armimpedance.report.writable import check_output_dir
 from armimpedance.sweep.applied import check_engine
-from armimpedance.sweep.batched import batches, run_batch
 from armimpedance.sweep.cluster import batch_cluster, local_cluster
 from armimpedance.sweep.combine import combine, failures_attr, to_axes
 from armimpedance.sweep.conditions import Condition, sweep_conditions
 from armimpedance.sweep.dataset import package_versions
-from armimpedance.sweep.delivery import Sink, choose_mode, delivered
+from armimpedance.sweep.delivery import Sink, choose_mode
 from armimpedance.sweep.location import condition_files
 from armimpedance.sweep.network import parse_scheduler_address
 from armimpedance.sweep.reach import CANCELLED, WorkerWatch, close_client, connect_client
 from armimpedance.sweep.runner import default_workers
 from armimpedance.sweep.store import CONDITIONS_DIR, CONFIG, MANIFEST, SweepStore, sweep_id
+from armimpedance.sweep.submission import Task, gathered, submit_conditions
 from armimpedance.sweep.task import (
     ConditionOutcome,
-    condition_trial,
-    finish_condition,
     run_condition,
-    settle_condition,
 )
 
 #: Files written beside the store when a sweep ends (:mod:`armimpedance.sweep.outputs`).
@@ -63,24 +59,6 @@ OUTPUT_FILES = (MANIFEST, CONFIG, FLAT_NETCDF, FLAT_CSV, "report.html")
 OUTPUT_DIRS = (CONDITIONS_DIR, "figures")
 
 Progress = Callable[[str, str], None]
-Task = Callable[[Condition, Config], ConditionOutcome]
-
-
-def _gathered(client: Any, batch: list[Any], *, direct: bool) -> dict[str, Any]:
-    """Key → result of the finished futures of ``batch``, in one gather; {} if that fails
-    (each is then fetched alone, and its own error recorded)."""
-    finished = [f for f in batch if f.status == "finished"]
-    try:
-        return dict(
-            zip((f.key for f in finished), client.gather(finished, direct=direct), strict=True)
-        )
-    except Exception:
-        return {}
-
-
-def _same(value: Any) -> Any:
-    """The task whose result is ``value`` (the configuration every condition task takes)."""
-    return value
 
 
 def _input_error(message: str) -> bool:
@@ -271,7 +249,7 @@ class Sweep:
             if note:
                 self.notes.append(note)
             sink = Sink(self.store.files, writes)
-        futures = self._submit_all(client, task, sink)
+        futures = submit_conditions(client, self.id, self.todo, self.config, task, sink)
         done = as_completed(futures, loop=client.loop)
         # What finished together is fetched with one gather (straight from the workers on a
         # cluster of this process's own) and journalled with one fsync.
@@ -282,7 +260,7 @@ class Sweep:
                 continue
             batch = done.next_batch(block=watch is None)
             ended = []
-            results = _gathered(client, batch, direct=self._cluster is not None)
+            results = gathered(client, batch, direct=self._cluster is not None)
             with self.store.batch() if self.store else contextlib.nullcontext():
                 for fut in batch:
                     conds = futures.pop(fut)
@@ -319,50 +297,6 @@ class Sweep:
         except Exception as exc:
             self._fail(outcome.label, f"{type(exc).__name__}: {exc}")
             return "failed"
-
-    def _submit_all(self, client: Any, task: Task, sink: Sink | None) -> dict[Any, list[Condition]]:
-        """Submit every condition to do; future of its ConditionOutcome (or of a list of them,
-        ``conditions_per_task`` > 1) → its conditions (stored on the worker as ``sink`` says,
-        when there is a store)."""
-        cfg, retries = self.config, self.config.sweep.retries
-        keys = [f"{self.id}-{c.label}" for c in self.todo]
-        # The configuration travels once per worker, not with each task: the result of a
-        # task (not scattered data, which is lost with the worker holding it; a task is
-        # recomputed).
-        shared = client.submit(_same, cfg, key=f"{self.id}-config", retries=retries)
-        if cfg.sweep.task_unit == "condition" or task is not run_condition:
-            # One graph for all (client.map): far cheaper per condition than one submit each.
-            fn = task if sink is None else functools.partial(delivered, task, sink)
-            per = cfg.sweep.conditions_per_task
-            if per > 1:
-                groups = batches(self.todo, per)
-                bkeys = [f"{self.id}-{g[0].label}+{len(g)}" for g in groups]
-                n = len(groups)
-                futs = client.map(run_batch, [fn] * n, groups, [shared] * n, [retries] * n,
-                                  key=bkeys, retries=retries)  # fmt: skip
-                return dict(zip(futs, groups, strict=True))
-            futs = client.map(fn, self.todo, [shared] * len(keys), key=keys, retries=retries)
-            return {f: [c] for f, c in zip(futs, self.todo, strict=True)}
-        return {
-            self._submit_trials(client, c, key, shared, sink): [c]
-            for c, key in zip(self.todo, keys, strict=True)
-        }
-
-    def _submit_trials(
-        self, client: Any, cond: Condition, key: str, cfg: Any, sink: Sink | None
-    ) -> Any:
-        """settle → one task per trial → finish. Later stages rank higher, so that started
-        conditions finish (and are stored) before new ones settle."""
-        retries, n = self.config.sweep.retries, self.config.protocol.n_directions + 1
-        settled = client.submit(settle_condition, cond, cfg, key=f"{key}-settle", retries=retries)
-        trials = [
-            client.submit(
-                condition_trial, settled, cfg, i, key=f"{key}-t{i}", retries=retries, priority=1
-            )
-            for i in range(n)
-        ]
-        last = (finish_condition,) if sink is None else (delivered, finish_condition, sink)
-        return client.submit(*last, settled, cfg, *trials, key=key, retries=retries, priority=2)
 
     def _record(self, outcome: ConditionOutcome) -> str:
         label, store = outcome.label, self.store
