@@ -247,7 +247,7 @@ def main() -> None:
         combine_one(int(args.combine[0]), args.combine[1], Path(args.combine[2]))
         return
     sizes, kill = ([40], 40) if args.quick else (args.sizes, args.kill)
-    per_tasks = [1, 8] if args.quick else args.per_task
+    per_tasks = [8] if args.quick else args.per_task  # one per task: the tests cover it
     tmp = Path(tempfile.mkdtemp(prefix="bench_scale-"))
     env = dict(os.environ)
     src = str(HERE.parent / "src")

@@ -190,7 +190,14 @@ def test_the_installed_entry_point_exits_2_with_one_line(tmp_path: Path) -> None
     assert not (tmp_path / "res").exists()
 
 
-def test_config_prints_valid_toml_with_units(tmp_path: Path) -> None:
+def test_config_prints_valid_toml_with_units(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Valid TOML at any console width: the console wrapped a long description into a line
+    that is not TOML (CI, 2026-12-20, at 140 columns; tested at 40)."""
+    from armimpedance.cli.common import out
+
+    monkeypatch.setattr(out, "width", 40)
     proc = _cli("config", cwd=tmp_path)
     assert proc.returncode == 0
     assert "# PD stiffness Km, N/m" in proc.stdout

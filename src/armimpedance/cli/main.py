@@ -64,7 +64,7 @@ def config() -> None:
     """Print the full default configuration as TOML, with units."""
     from armimpedance.config import config_to_toml
 
-    out.print(config_to_toml(), markup=False, highlight=False)
+    out.print(config_to_toml(), markup=False, highlight=False, soft_wrap=True)  # never wrapped
 
 
 @app.command()
