@@ -325,6 +325,10 @@ def measure(
     ``nthread`` threads step the trials where the engine can (the numbers do not change).
     Muscle-stiffness springs (``config.muscle_stiffness``) are on for the whole measurement
     and the engine's muscles are restored as built on exit (``reset_muscles``), error or not.
+    Without ``config``, :class:`MeasureConfig`'s engine-neutral defaults are used (Hill
+    muscles, activation floor 0.02), also on MyoArm: its calibrated defaults
+    (:mod:`armimpedance.model.calibration`) come through a :class:`~armimpedance.config.Config`
+    (``load_config().measure_config()``, as the CLI, :func:`armimpedance.measure` and sweeps do).
     """
     cfg = config or MeasureConfig()
     eng = engine or build_engine(cfg.plant)
