@@ -23,23 +23,11 @@ from armimpedance.hold import holding_activations
 from armimpedance.model.engine import Linearisation
 from armimpedance.model.opensim.plant import OpenSimPlant
 from armimpedance.model.params import PlantConfig
-from armimpedance.model.reference import endpoint_reference
+from armimpedance.model.reference import endpoint_reference, low_frequency_impedance
 from armimpedance.posture import solve_posture
 
 FLOOR = 0.02
 BRACED = ("pro_sup", "deviation", "flexion")
-
-
-def low_frequency(lin: Linearisation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """K, B, M of Z(s) = C(s)⁻¹ expanded at s = 0 (tests/opensim/test_opensim_3d.py)."""
-    basis = null_space(lin.support_jacobian)
-    a = lin.hand_jacobian @ basis
-    kz, dz, mz = (basis.T @ x @ basis for x in (lin.stiffness, lin.damping, lin.inertia))
-    p = np.linalg.inv(kz)
-    c0, c1 = a @ p @ a.T, a @ p @ dz @ p @ a.T
-    c2 = a @ (p @ dz @ p @ dz @ p - p @ mz @ p) @ a.T
-    k = np.linalg.inv(c0)
-    return k, k @ c1 @ k, k @ c1 @ k @ c1 @ k - k @ c2 @ k
 
 
 def held(
@@ -96,7 +84,7 @@ def main() -> None:
     hold = holding_activations(plant, post, floor=FLOOR)
     lin = plant.linearise(post.coordinates, hold.activations)
     ref = endpoint_reference(lin)
-    k_lf, b_lf, m_lf = low_frequency(lin)
+    k_lf, b_lf, m_lf = low_frequency_impedance(lin)
     coords = plant.coordinate_names
     rows = {
         "Λ (reference: braced coordinates free)": ref.M,

@@ -67,14 +67,14 @@ def test_every_benchmark_is_listed() -> None:
     assert sorted(p.name for p in BENCHMARKS.glob("*.py")) == sorted(QUICK)
 
 
-@pytest.mark.parametrize("name", sorted(QUICK))
-def test_benchmark_runs(name: str) -> None:
+def _benchmark(name: str, *args: str) -> subprocess.CompletedProcess[str]:
+    """``benchmarks/NAME ARGS`` in a new interpreter, the source tree first on its path (as
+    the suite imports it), within :data:`TIMEOUT_S`."""
     env = dict(os.environ)
-    src = str(ROOT / "src")  # the source tree first, as the suite imports it
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (src, env.get("PYTHONPATH")) if p)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT / "src"), env.get("PYTHONPATH")) if p)
     env.setdefault("MPLBACKEND", "Agg")
-    proc = subprocess.run(
-        [sys.executable, str(BENCHMARKS / name), *QUICK[name]],
+    return subprocess.run(
+        [sys.executable, str(BENCHMARKS / name), *args],
         cwd=ROOT,
         env=env,
         capture_output=True,
@@ -82,6 +82,11 @@ def test_benchmark_runs(name: str) -> None:
         timeout=TIMEOUT_S,
         check=False,
     )
+
+
+@pytest.mark.parametrize("name", sorted(QUICK))
+def test_benchmark_runs(name: str) -> None:
+    proc = _benchmark(name, *QUICK[name])
     output = proc.stdout + proc.stderr
     tail = "\n".join(output.splitlines()[-30:])
     assert proc.returncode == 0, f"{name} exited {proc.returncode}:\n{tail}"
@@ -90,18 +95,8 @@ def test_benchmark_runs(name: str) -> None:
 
 def test_bench_opensim_refuses_a_missing_model_file(tmp_path: Path) -> None:
     """``--model`` names a file that is not there: one line naming it, no traceback."""
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT / "src"), env.get("PYTHONPATH")) if p)
     missing = tmp_path / "MOBL_ARMS.osim"
-    proc = subprocess.run(
-        [sys.executable, str(BENCHMARKS / "bench_opensim.py"), "--model", str(missing)],
-        cwd=ROOT,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT_S,
-        check=False,
-    )
+    proc = _benchmark("bench_opensim.py", "--model", str(missing))
     assert proc.returncode != 0
     assert f"{missing} is not a file" in proc.stderr
     assert "Traceback" not in proc.stderr

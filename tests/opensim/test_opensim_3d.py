@@ -12,7 +12,6 @@ import pytest
 
 osim = pytest.importorskip("opensim", reason="the opensim package cannot be imported here")
 
-from scipy.linalg import null_space  # noqa: E402
 
 from armimpedance.errors import ModelError  # noqa: E402
 from armimpedance.hold import holding_activations  # noqa: E402
@@ -20,12 +19,12 @@ from armimpedance.measurement import Holding, MeasureConfig, measure  # noqa: E4
 from armimpedance.model import endpoint_reference  # noqa: E402
 from armimpedance.model.arms.small_arm_3d import SMALL_ARM_3D_MODEL, SmallArm3D  # noqa: E402
 from armimpedance.model.differences import stiffness_and_damping  # noqa: E402
-from armimpedance.model.engine import Linearisation  # noqa: E402
 from armimpedance.model.opensim.layout import MoblLayout  # noqa: E402
 from armimpedance.model.opensim.plant import OpenSimPlant  # noqa: E402
 from armimpedance.model.opensim.small_arm_3d import build_small_arm_3d  # noqa: E402
 from armimpedance.model.opensim.statics import reduced_force  # noqa: E402
 from armimpedance.model.params import PlantConfig  # noqa: E402
+from armimpedance.model.reference import low_frequency_impedance  # noqa: E402
 from armimpedance.model.registry import build_engine  # noqa: E402
 from armimpedance.perturb import PerturbationProtocol, minimum_jerk  # noqa: E402
 from armimpedance.posture import solve_posture  # noqa: E402
@@ -40,26 +39,6 @@ PLANT = PlantConfig(engine="opensim", model=SMALL_ARM_3D_MODEL)
 K_REF = np.array([[35.829, 26.682], [26.682, 40.552]])
 #: the test arm's placeholder bodies (1e-4 kg, 1 kg·m²), neutralised when it is built
 PLACEHOLDERS = ("clavphant", "humphant", "humphant1")
-
-
-def low_frequency_impedance(lin: Linearisation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """K (N/m), B (N·s/m), M (kg) of the endpoint impedance Z(s) = K + sB + s²M + … of the
-    linearised, supported arm, expanded at s = 0 with every free arm motion in its dynamic
-    response.
-
-    With P = (Nᵀ K_u N)⁻¹ and A = J N: C(s) = A (Nᵀ(K_u + sD_u + s²M_u)N)⁻¹ Aᵀ = C0 − sC1 + s²C2,
-    C0 = A P Aᵀ, C1 = A P D P Aᵀ, C2 = A(P D P D P − P M P)Aᵀ; Z = C⁻¹. K equals K_ref; B and M
-    differ from B_ref and Λ (Schur complements of D_u and M_u alone) where the braced forearm
-    and wrist are held by their stiffness during a slow push rather than free.
-    """
-    basis = null_space(lin.support_jacobian)
-    a = lin.hand_jacobian @ basis
-    kz, dz, mz = (basis.T @ x @ basis for x in (lin.stiffness, lin.damping, lin.inertia))
-    p = np.linalg.inv(kz)
-    c0, c1 = a @ p @ a.T, a @ p @ dz @ p @ a.T
-    c2 = a @ (p @ dz @ p @ dz @ p - p @ mz @ p) @ a.T
-    k = np.linalg.inv(c0)
-    return k, k @ c1 @ k, k @ c1 @ k @ c1 @ k - k @ c2 @ k
 
 
 @pytest.fixture(scope="module")

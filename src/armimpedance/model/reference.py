@@ -100,3 +100,23 @@ def endpoint_share(lin: Linearisation, part: np.ndarray) -> np.ndarray:
     """
     p, q = _settled_maps(lin)
     return q.T @ np.asarray(part, dtype=float) @ p
+
+
+def low_frequency_impedance(lin: Linearisation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """K (N/m), B (N·s/m), M (kg) of the endpoint impedance Z(s) = K + sB + s²M + … of the
+    linearised, supported arm, expanded at s = 0 with every free arm motion in its dynamic
+    response.
+
+    With P = (Nᵀ K_u N)⁻¹ and A = J N: C(s) = A (Nᵀ(K_u + sD_u + s²M_u)N)⁻¹ Aᵀ = C0 − sC1 + s²C2,
+    C0 = A P Aᵀ, C1 = A P D P Aᵀ, C2 = A(P D P D P − P M P)Aᵀ; Z = C⁻¹. K equals K_ref; B and M
+    differ from B_ref and Λ (Schur complements of D_u and M_u alone) where the braced forearm
+    and wrist are held by their stiffness during a slow push rather than free.
+    """
+    basis = null_space(lin.support_jacobian)
+    a = lin.hand_jacobian @ basis
+    kz, dz, mz = (basis.T @ x @ basis for x in (lin.stiffness, lin.damping, lin.inertia))
+    p = np.linalg.inv(kz)
+    c0, c1 = a @ p @ a.T, a @ p @ dz @ p @ a.T
+    c2 = a @ (p @ dz @ p @ dz @ p - p @ mz @ p) @ a.T
+    k = np.linalg.inv(c0)
+    return k, k @ c1 @ k, k @ c1 @ k @ c1 @ k - k @ c2 @ k
