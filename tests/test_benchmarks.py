@@ -29,6 +29,7 @@ QUICK = {
     "bench_convergence.py": ["--quick"],
     "bench_engine_differences.py": ["--quick"],  # MyoArm only without a MoBL-ARMS file
     "bench_engines.py": ["--quick"],
+    "bench_fitted_paths.py": ["--quick"],
     "bench_hand_force.py": ["--quick"],
     "bench_identify.py": ["--quick"],
     "bench_inertia.py": ["--quick"],  # no MoBL-ARMS file needed: its columns are left out

@@ -194,6 +194,11 @@ class NumericsSection(_Section):
     integrator: Literal["implicitfast", "implicit", "euler", "rk4"] = Field(
         "implicitfast", description="MuJoCo integrator"
     )
+    muscle_paths: Literal["wrapped", "fitted"] = Field(
+        "wrapped",
+        description="OpenSim trials: the muscles' wrapped paths, or polynomials fitted about "
+        "each posture (docs/opensim.md)",
+    )
 
     @field_validator("timestep")
     @classmethod

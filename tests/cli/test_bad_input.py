@@ -410,6 +410,19 @@ def test_opensim_only_keys_are_refused_on_mujoco(
     assert needle in _one_error_line(result.stderr)
 
 
+def test_fitted_muscle_paths_are_refused_on_mujoco_before_any_work(tmp_path: Path) -> None:
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[numerics]\nmuscle_paths = "fitted"\n', encoding="utf-8")
+    out = tmp_path / "r"
+    result = _invoke("run", "--config", str(cfg), "--out", str(out))
+    assert result.exit_code == 2
+    assert _one_error_line(result.stderr) == (
+        'error: numerics.muscle_paths = "fitted": the mujoco engine keeps its own tendon '
+        'paths (use [engine] name = "opensim", or "wrapped")'
+    )
+    assert not out.exists()
+
+
 @pytest.mark.slow
 def test_compare_engines_with_nothing_compared_leaves_nothing(tmp_path: Path) -> None:
     out = tmp_path / "engines"

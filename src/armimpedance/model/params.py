@@ -138,6 +138,9 @@ class Numerics:
     integrator: str = "implicitfast"
     solver_iterations: int = 100
     solver_tolerance: float = 1e-8
+    #: OpenSim trials' muscle paths: "wrapped" (the model's geometry at every evaluation) or
+    #: "fitted" (polynomials about each posture, :mod:`armimpedance.model.opensim.fitted_paths`)
+    muscle_paths: str = "wrapped"
 
 
 @dataclass(frozen=True)

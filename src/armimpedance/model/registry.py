@@ -49,6 +49,9 @@ class EngineEntry:
     files: bool = False
     #: whether the engine scales the arm joints' own damping (``[arm] joint_damping``)
     joint_damping: bool = True
+    #: whether the engine can replace the muscles' paths by fitted ones (``[numerics]
+    #: muscle_paths = "fitted"``)
+    fitted_paths: bool = False
 
     def load(self) -> Callable[[PlantConfig], Engine]:
         module, _, name = self.factory.partition(":")
@@ -75,6 +78,7 @@ ENGINES: tuple[EngineEntry, ...] = (
         built_in=(SMALL_ARM_MODEL, SMALL_ARM_3D_MODEL),
         files=True,
         joint_damping=False,  # .osim arms rarely have joint damping; none is edited
+        fitted_paths=True,
     ),
 )
 
@@ -126,6 +130,11 @@ def _refuse_options(entry: EngineEntry, plant: PlantConfig) -> None:
         raise ConfigError(
             f"arm.joint_damping = {plant.arm.joint_damping:g}: the {entry.engine} engine does "
             'not scale joint damping (use [engine] name = "mujoco", or joint_damping = 1)'
+        )
+    if not entry.fitted_paths and plant.numerics.muscle_paths != "wrapped":
+        raise ConfigError(
+            f'numerics.muscle_paths = "{plant.numerics.muscle_paths}": the {entry.engine} engine '
+            'keeps its own tendon paths (use [engine] name = "opensim", or "wrapped")'
         )
 
 

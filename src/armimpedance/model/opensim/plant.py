@@ -23,7 +23,7 @@ from collections.abc import Sequence
 import numpy as np
 
 import opensim as osim
-from armimpedance.errors import ModelError
+from armimpedance.errors import ModelError, SimulationError
 from armimpedance.model.arms.small_arm import SMALL_ARM_MODEL
 from armimpedance.model.arms.small_arm_3d import SMALL_ARM_3D_MODEL
 from armimpedance.model.engine import Linearisation, SegmentProperties, TrialSignals
@@ -35,6 +35,7 @@ from armimpedance.model.opensim.experiment import (
     add_holding_controller,
     add_manipulandum,
 )
+from armimpedance.model.opensim.fitted_paths import PathFit, apply_paths, fit_paths
 from armimpedance.model.opensim.io import configure_logging, load_model
 from armimpedance.model.opensim.layout import LAYOUTS, Layout, find_layout
 from armimpedance.model.opensim.pdlaw import add_pd_law
@@ -69,7 +70,10 @@ class OpenSimPlant:
     ``geometry`` (task origin, grip), ``experiment`` (:class:`.Experiment`), ``audit`` (the
     changes made to the arm model: placeholder inertia replaced, muscles made rigid, …),
     ``locked`` (coordinates locked at their default) and,
-    after :meth:`simulate`, ``last_heights``.
+    after :meth:`simulate`, ``last_heights``. With ``[numerics] muscle_paths = "fitted"``
+    the first call at a new posture fits the muscle paths about it (:mod:`.fitted_paths`):
+    the statics, the reference and the experiment then use them; ``path_fit`` is the last fit
+    (else None).
     """
 
     name = "opensim"
@@ -104,6 +108,15 @@ class OpenSimPlant:
         self.arm.anchor(self.geometry.origin, self.geometry.grip)
         neutral = self.layout.neutral(self.geometry)
         self._segments = statics.segment_properties(self.arm, self.roles, neutral)
+        fitted = self.config.numerics.muscle_paths == "fitted"
+        #: the arm model before the experiment is added, for rebuilding it with fitted paths
+        self._template = osim.Model(arm_model) if fitted else None
+        self._rhythm_owner = arm_model  # the rhythm's functions live in it: keep it alive
+        self.path_fit: PathFit | None = None
+        self._forces_arm = self.arm  # the bare arm whose muscles the statics use
+        #: with fitted paths: the largest distance (rad) of a reduced coordinate from the
+        #: fit's centre at the end of the last trials
+        self.last_excursion = 0.0
         self.experiment = self._experiment(arm_model)
         #: task-frame heights (m) of the elbow and grip, (ntrial, nstep, 2), of the last
         #: :meth:`simulate`: a diagnostic of the supports (the Engine signals are planar)
@@ -169,7 +182,7 @@ class OpenSimPlant:
 
     def muscle_force_map(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(A, b) with τ = A·a + b at rest at coordinates ``u`` (N·m per unit activation, N·m)."""
-        return statics.muscle_force_map(self.arm, u)
+        return statics.muscle_force_map(self._paths_at(u), u)
 
     def support_jacobian(self, u: np.ndarray) -> np.ndarray:
         """Rows ∂z/∂u (m/rad) of the elbow and hand heights, the two supports (elbow carriage,
@@ -188,9 +201,30 @@ class OpenSimPlant:
 
         Returns the state vector [t, Q, U, Z] of the experiment model.
         """
+        self._paths_at(u)
         self.experiment.set_activations(activations)
         self.arm.set(u)
         return self.experiment.place(self.config.manipulandum)
+
+    def _paths_at(self, u: np.ndarray) -> BareArm:
+        """The bare arm for the statics at ``u``; with fitted paths, fitted about ``u`` (the
+        experiment rebuilt with them) unless they already are."""
+        if self._template is None:
+            return self.arm
+        u = np.asarray(u, dtype=float)
+        if self.path_fit is None or not np.array_equal(self.path_fit.centre, u):
+            fit = fit_paths(self.arm, u)
+            bare = osim.Model(self.arm.model)
+            apply_paths(bare, fit)
+            bare.finalizeConnections()
+            arm = self.arm
+            self._forces_arm = BareArm(bare, arm.coordinates, arm.rhythm, self.roles, self.source)
+            self._forces_arm.anchor(arm.frame.origin, arm.grip)
+            model = osim.Model(self._template)
+            apply_paths(model, fit)
+            self.experiment = self._experiment(model)
+            self.path_fit = fit
+        return self._forces_arm
 
     def set_state(self, state: np.ndarray) -> None:
         """Restore a state vector from :meth:`place` or a trial's final state."""
@@ -213,7 +247,25 @@ class OpenSimPlant:
         signals, self.last_heights = trial.simulate(
             self.experiment, self.stepping, cfg.controller, cfg.manipulandum, state, xd
         )
+        if self.path_fit is not None:
+            self._check_in_fit(signals.final_states)
         return signals
+
+    def _check_in_fit(self, finals: np.ndarray) -> None:
+        """SimulationError if a trial ended with the arm outside the box its paths were fitted
+        in (the polynomials would be extrapolated); ``last_excursion`` (rad) records the
+        largest distance of a reduced coordinate from the fit's centre."""
+        assert self.path_fit is not None
+        layout = self.experiment.layout
+        cols = [1 + layout.q_index[layout.coordinates.index(p)] for p in self.path_fit.paths]
+        values = np.asarray(finals)[:, cols]
+        self.last_excursion = float(np.abs(values - self.path_fit.centre).max())
+        if (beyond := self.path_fit.outside(values)) > 0:
+            raise SimulationError(
+                f"a trial ended {np.degrees(beyond):.2f}° outside the ±"
+                f"{np.degrees(self.path_fit.span):g}° the muscle paths were fitted in; use "
+                '[numerics] muscle_paths = "wrapped"'
+            )
 
     def handle_position(self) -> np.ndarray:
         """Handle centre in the task frame (x, y), m, for the experiment's current state."""
@@ -235,7 +287,7 @@ class OpenSimPlant:
         is the linearisation of the system the trials simulate (issue 22: with them free, Λ
         let the light hand turn about the grip and was 20 % below the fitted M on MoBL-ARMS).
         """
-        lin = statics.linearise(self.arm, self.layout, u, activations, step=step)
+        lin = statics.linearise(self._paths_at(u), self.layout, u, activations, step=step)
         held = [self.coordinate_names.index(n) for n in self.experiment.held_names]
         if not held:
             return lin
@@ -276,6 +328,12 @@ class OpenSimPlant:
                 )
             ),
             "audit": list(self.audit),
+            "muscle_paths": (
+                "wrapped (the model's geometry)"
+                if self._template is None
+                else "fitted about each posture"
+                + (f"; last: {self.path_fit.describe()}" if self.path_fit else "")
+            ),
         }
         info.update(self.layout.describe(self.geometry, self.arm.rhythm, self.locked))
         return info
