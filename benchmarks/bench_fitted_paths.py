@@ -55,7 +55,7 @@ def _rel(a: np.ndarray, b: np.ndarray) -> float:
 def consistency(plant: OpenSimPlant, u: np.ndarray, step: float = 1e-6) -> list[tuple]:
     """Per coordinate of the bare arm at ``u``: the muscle whose OpenSim moment arm is farthest
     from −∂L/∂q, with both (m)."""
-    arm = plant._paths_at(u)  # the arm the statics use: wrapped, or fitted about u
+    arm = plant.statics_arm(u)  # wrapped, or fitted about u
     arm.set(u)
     m, s = arm.model, arm.state
     ms = m.getMuscles()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import xarray as xr
 
 from armimpedance.config import config_to_toml, load_config
-from armimpedance.report.summary import floor_phrase
+from armimpedance.report.summary import floor_phrase, run_sentence
 
 
 def _with(ds: xr.Dataset, overrides: dict[str, object], **attrs: object) -> xr.Dataset:
@@ -59,3 +59,12 @@ def test_co_contraction_springs_and_damping_are_named(small_ds: xr.Dataset) -> N
 def test_the_parallel_springs_are_named(small_ds: xr.Dataset) -> None:
     ds = _with(small_ds, GENERIC, muscle_stiffness="srs_parallel", muscle_stiffness_gamma=23.5)
     assert floor_phrase(ds).endswith(", with short-range stiffness γ·F/L0 (γ = 23.5), no tendon")
+
+
+def test_fitted_muscle_paths_are_named_in_the_run_sentence(small_ds: xr.Dataset) -> None:
+    plain = run_sentence(_with(small_ds, {}), "held")
+    fitted = run_sentence(
+        _with(small_ds, {"engine.name": "opensim", "numerics.muscle_paths": "fitted"}), "held"
+    )
+    assert "muscle paths" not in plain
+    assert " (its muscle paths fitted about each posture): held; " in fitted

@@ -114,6 +114,8 @@ def run_sentence(ds: xr.Dataset, held: str, settle_time: float | None = None) ->
     """What was run, one sentence: model and engine, ``held`` (the postures and how they were
     held, e.g. from :func:`postures_phrase`), then the protocol."""
     what = f"Model {ds.attrs.get('model', '?')} on {ds.attrs.get('engine', '?')}"
+    if config_of(ds).get("numerics", {}).get("muscle_paths") == "fitted":
+        what += " (its muscle paths fitted about each posture)"
     return f"{what}: {held}; each was {protocol_phrase(ds, settle_time)}."
 
 

@@ -182,7 +182,7 @@ class OpenSimPlant:
 
     def muscle_force_map(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(A, b) with τ = A·a + b at rest at coordinates ``u`` (N·m per unit activation, N·m)."""
-        return statics.muscle_force_map(self._paths_at(u), u)
+        return statics.muscle_force_map(self.statics_arm(u), u)
 
     def support_jacobian(self, u: np.ndarray) -> np.ndarray:
         """Rows ∂z/∂u (m/rad) of the elbow and hand heights, the two supports (elbow carriage,
@@ -201,12 +201,12 @@ class OpenSimPlant:
 
         Returns the state vector [t, Q, U, Z] of the experiment model.
         """
-        self._paths_at(u)
+        self.statics_arm(u)
         self.experiment.set_activations(activations)
         self.arm.set(u)
         return self.experiment.place(self.config.manipulandum)
 
-    def _paths_at(self, u: np.ndarray) -> BareArm:
+    def statics_arm(self, u: np.ndarray) -> BareArm:
         """The bare arm for the statics at ``u``; with fitted paths, fitted about ``u`` (the
         experiment rebuilt with them) unless they already are."""
         if self._template is None:
@@ -287,7 +287,7 @@ class OpenSimPlant:
         is the linearisation of the system the trials simulate (issue 22: with them free, Λ
         let the light hand turn about the grip and was 20 % below the fitted M on MoBL-ARMS).
         """
-        lin = statics.linearise(self._paths_at(u), self.layout, u, activations, step=step)
+        lin = statics.linearise(self.statics_arm(u), self.layout, u, activations, step=step)
         held = [self.coordinate_names.index(n) for n in self.experiment.held_names]
         if not held:
             return lin
