@@ -17,6 +17,7 @@ from armimpedance.model.arms.small_arm import SMALL_ARM_MODEL  # noqa: E402
 from armimpedance.model.mujoco.small_arm import SmallArmMuJoCo  # noqa: E402
 from armimpedance.model.opensim.plant import OpenSimPlant  # noqa: E402
 from armimpedance.model.opensim.small_arm import build_small_arm  # noqa: E402
+from armimpedance.model.osim_file import check_osim_file  # noqa: E402
 from armimpedance.model.params import PlantConfig  # noqa: E402
 from armimpedance.perturb import PerturbationProtocol  # noqa: E402
 
@@ -93,6 +94,25 @@ def test_invalid_xml_is_a_model_error(tmp_path):
     other.write_text("<html><body/></html>", encoding="utf-8")
     with pytest.raises(ModelError, match="not an OpenSim model"):
         OpenSimPlant(PlantConfig(engine="opensim", model=str(other)))
+
+
+def test_a_file_opensim_cannot_read_names_its_version(tmp_path):
+    """Issue 22: a file OpenSim cannot load names the version it declares; a Version that is
+    not a number is refused by the file check, before OpenSim is touched."""
+    path = tmp_path / "arm.osim"
+    build_small_arm().printToXML(str(path))
+    text = path.read_text(encoding="utf-8")
+    assert 'Version="40600"' in text
+    old = tmp_path / "old.osim"
+    old.write_text(text.replace('Version="40600"', 'Version="30000"', 1), encoding="utf-8")
+    with pytest.raises(ModelError) as err:
+        OpenSimPlant(PlantConfig(engine="opensim", model=str(old)))
+    assert f"OpenSim 4.6 cannot load {str(old)!r} (a file of OpenSim 3.0, " in str(err.value)
+    assert 'Version="30000": re-save it with an OpenSim 4.x)' in str(err.value)
+    bad = tmp_path / "bad.osim"
+    bad.write_text(text.replace('Version="40600"', 'Version="4.6"', 1), encoding="utf-8")
+    with pytest.raises(ModelError, match=r"declares Version='4.6', not a version number"):
+        check_osim_file(bad)
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import opensim as osim
 from armimpedance.errors import ModelError
-from armimpedance.model.osim_file import check_osim_file
+from armimpedance.model.osim_file import check_osim_file, document_version, version_text
 
 __all__ = ["LOG_LEVEL", "configure_logging", "load_model", "log_to"]
 
@@ -47,4 +47,13 @@ def load_model(path: str | Path) -> osim.Model:
         return osim.Model(str(p))
     except RuntimeError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else "unknown error"
-        raise ModelError(f"OpenSim cannot load {str(p)!r}: {first}") from exc
+        version = document_version(p)
+        written = (
+            f' (a file of OpenSim {version_text(version)}, Version="{version}": re-save it '
+            "with an OpenSim 4.x)"
+            if version is not None and not version_text(version).startswith("4.")
+            else ""
+        )
+        raise ModelError(
+            f"OpenSim {osim.__version__} cannot load {str(p)!r}{written}: {first}"
+        ) from exc
