@@ -127,8 +127,11 @@ def paw_file(tmp_path_factory) -> Path:
 
 
 def test_model_without_hand_lists_the_bodies(paw_file):
-    with pytest.raises(ModelError, match=r"lacks the hand .*bodies are humerus, forearm, paw"):
+    with pytest.raises(
+        ModelError, match=r"lacks the hand .*bodies are humerus, forearm, paw"
+    ) as err:
         OpenSimPlant(PlantConfig(engine="opensim", model=str(paw_file)))
+    assert "Name them with --body-map role=body or [engine] body_map" in str(err.value)
 
 
 def test_body_map_names_the_hand_of_a_file_model(paw_file):

@@ -55,7 +55,7 @@ def find_roles(
         raise ModelError(
             f"the OpenSim model {source} lacks the {'; '.join(missing)} {kind}; "
             f"its bodies are {', '.join(bodies) or 'none'}. "
-            'Name them with [engine] body_map = {role = "body"}'
+            'Name them with --body-map role=body or [engine] body_map = {role = "body"}'
         )
     return roles
 
