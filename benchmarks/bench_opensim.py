@@ -16,8 +16,9 @@ docs/opensim.md extrapolates the time per posture on a MoBL-ARMS-sized model.
         --quick: 3 directions × 0.2 s, 0.1 s settle; two integrators; 0.2 s scaling trials
     python benchmarks/bench_opensim.py --model PATH.osim [--seed]   (or ARMIMPEDANCE_MOBL=PATH)
         a file of your own (e.g. MoBL-ARMS 4.1, never part of the project): the formulation
-        before issue 22 (braces as springs in the trials) against the default (braces held),
-        interleaved, on the short protocol (4 directions × 0.8 s, 0.5 s settle) or --seed's
+        before issue 22 (braces as springs in the trials) against the default (braces held)
+        and against held braces with ``muscle_paths = "fitted"``, interleaved, on the short
+        protocol (4 directions × 0.8 s, 0.5 s settle) or --seed's
 
 The machine is shared: CPU seconds are the steadier measure; both are printed.
 """
@@ -48,7 +49,7 @@ from armimpedance.model.opensim.experiment import fill_state
 from armimpedance.model.opensim.plant import OpenSimPlant
 from armimpedance.model.opensim.small_arm_3d import build_small_arm_3d
 from armimpedance.model.opensim.trial import Stepping
-from armimpedance.model.params import PlantConfig
+from armimpedance.model.params import Numerics, PlantConfig
 from armimpedance.perturb import (
     PerturbationProtocol,
     concatenate_trials,
@@ -177,9 +178,12 @@ def compare_file(path: str, protocol: PerturbationProtocol) -> dict[str, float]:
     sim = _simulated(protocol)
     print(f"--- sprung vs held braces: {path} at {POSTURE} m, {sim:.1f} s simulated each")
     config = dataclasses.replace(PLANT, model=path)
+    fitted = dataclasses.replace(config, numerics=Numerics(muscle_paths="fitted"))
     plants = {
         "sprung": OpenSimPlant(config, stepping=Stepping(hold_braced=False)),
         "held": OpenSimPlant(config, stepping=Stepping()),
+        # held braces and the muscle paths fitted about the posture (fit not timed: ≈ 2 s)
+        "fitted": OpenSimPlant(fitted, stepping=Stepping()),
     }
     fits, wall, cpu = _interleaved(plants, protocol)
     for name, res in fits.items():
@@ -191,16 +195,26 @@ def compare_file(path: str, protocol: PerturbationProtocol) -> dict[str, float]:
             f"M {100 * err['M']:.2f} %"
         )
     out = {"cpu_ratio": cpu["sprung"] / cpu["held"], "wall_ratio": wall["sprung"] / wall["held"]}
+    out["fitted_cpu_ratio"] = cpu["sprung"] / cpu["fitted"]
+    out["fitted_wall_ratio"] = wall["sprung"] / wall["fitted"]
     for n in "KBM":
-        a, b = getattr(fits["held"], n), getattr(fits["sprung"], n)
+        a, b, f = (getattr(fits[k], n) for k in ("held", "sprung", "fitted"))
         out[n] = _rel(a, b)
-        print(f"  {n} sprung {np.round(b, 4).tolist()}  held {np.round(a, 4).tolist()}")
+        out[f"fitted_{n}"] = _rel(f, a)
+        print(
+            f"  {n} sprung {np.round(b, 4).tolist()}  held {np.round(a, 4).tolist()}  "
+            f"fitted {np.round(f, 4).tolist()}"
+        )
     met = out["K"] < 0.01 and max(out["B"], out["M"]) < 0.05
     print(
         f"summary {date.today().isoformat()}: held braces {out['cpu_ratio']:.2f}× (CPU) / "
         f"{out['wall_ratio']:.2f}× (wall) faster; K, B, M differ "
         + " / ".join(f"{100 * out[n]:.2f}" for n in "KBM")
-        + f" % (targets K < 1 %, B, M < 5 %: {'met' if met else 'NOT met'})"
+        + f" % (targets K < 1 %, B, M < 5 %: {'met' if met else 'NOT met'}); fitted paths "
+        f"{out['fitted_cpu_ratio']:.2f}× (CPU) / {out['fitted_wall_ratio']:.2f}× (wall) faster "
+        "than sprung, K, B, M "
+        + " / ".join(f"{100 * out[f'fitted_{n}']:.2f}" for n in "KBM")
+        + " % from held"
     )
     return out
 
