@@ -241,17 +241,17 @@ def test_the_streamed_sweep_nc_and_csv_are_those_of_the_in_memory_path(
     plan = Sweep(_cfg(), tmp_path / "out")
     _fill(plan)
     sizes: list[int] = []
-    real = outputs_module.combine
+    real = outputs_module.combine_raw
 
-    def counting(parts, **kw):  # type: ignore[no-untyped-def]
-        sizes.append(len(parts))
-        return real(parts, **kw)
+    def counting(datas, fallback):  # type: ignore[no-untyped-def]
+        sizes.append(len(datas))
+        return real(datas, lambda: pytest.fail("the chunk was read file by file"))
 
-    monkeypatch.setattr(outputs_module, "combine", counting)
+    monkeypatch.setattr(outputs_module, "combine_raw", counting)
     paths = write_streamed(plan, chunk=3)
     assert sizes == [3, 3, 1]  # never more than a chunk of conditions in memory
-    monkeypatch.setattr(outputs_module, "combine", real)
-    flat = plan.flat()
+    monkeypatch.setattr(outputs_module, "combine_raw", real)
+    flat = plan.flat()  # each file opened by xarray, then concatenated
     streamed = read_sweep(paths["netcdf"])
     assert streamed.identical(xr.open_dataset(io.BytesIO(_whole(flat)), engine="h5netcdf"))
     assert streamed.sizes["condition"] == 7

@@ -41,22 +41,34 @@ def check_condition_bytes(data: bytes, entry: dict[str, Any], *, parse: bool = T
     return ""
 
 
-def read_condition(
+def checked_bytes(
     files: ConditionFiles, rel: str, entry: dict[str, Any]
-) -> tuple[xr.Dataset | None, str]:
-    """The Dataset of the file ``rel`` in ``files`` fully in memory and "", or None and what is
-    wrong with the file (not a regular file, not the size or SHA-256 of manifest ``entry``,
-    not NetCDF-3, or not readable)."""
+) -> tuple[bytes | None, str]:
+    """The bytes of the file ``rel`` in ``files`` and "", or None and what is wrong with the
+    file (not a regular file, not the size or SHA-256 of manifest ``entry``, not NetCDF-3)."""
     data = files.read(rel, MAX_CONDITION_BYTES)
     if data is None:
         return None, "its file is missing or not a regular file"
     problem = check_condition_bytes(data, entry)
-    if not problem:
-        try:
-            with xr.open_dataset(
-                io.BytesIO(data), engine=CONDITION_ENGINE, decode_timedelta=False
-            ) as f:
-                return f.load(), ""
-        except Exception as exc:  # a file that passed the checks but does not parse
-            problem = f"its file cannot be read ({type(exc).__name__}: {exc})"
-    return None, problem
+    return (None, problem) if problem else (data, "")
+
+
+def parse_condition(data: bytes) -> tuple[xr.Dataset | None, str]:
+    """The Dataset of checked condition bytes ``data`` fully in memory and "", or None and
+    why they cannot be read."""
+    try:
+        with xr.open_dataset(
+            io.BytesIO(data), engine=CONDITION_ENGINE, decode_timedelta=False
+        ) as f:
+            return f.load(), ""
+    except Exception as exc:  # a file that passed the checks but does not parse
+        return None, f"its file cannot be read ({type(exc).__name__}: {exc})"
+
+
+def read_condition(
+    files: ConditionFiles, rel: str, entry: dict[str, Any]
+) -> tuple[xr.Dataset | None, str]:
+    """The Dataset of the file ``rel`` in ``files`` fully in memory and "", or None and what is
+    wrong with the file (:func:`checked_bytes`, :func:`parse_condition`)."""
+    data, problem = checked_bytes(files, rel, entry)
+    return (None, problem) if data is None else parse_condition(data)

@@ -35,7 +35,8 @@ from armimpedance.errors import StoreError
 from armimpedance.report.atomic import staged, write_all
 from armimpedance.report.store import NETCDF_ENGINE, netcdf_bytes
 from armimpedance.report.table import csv_bytes, flat_columns, write_csv_rows
-from armimpedance.sweep.combine import combine, failures_attr, to_axes
+from armimpedance.sweep.chunk_read import combine_raw
+from armimpedance.sweep.combine import failures_attr, to_axes
 from armimpedance.sweep.distributed import FLAT_CSV, FLAT_NETCDF, Sweep
 
 #: Condition files read and appended at a time (≈ 12 kB each in memory).
@@ -106,18 +107,40 @@ def _room_for(plan: Sweep, path: Path) -> None:
         )
 
 
-def _checked(plan: Sweep, labels: list[str]) -> list[xr.Dataset]:
-    """The condition files of ``labels`` that pass their checks; each one that fails is left
-    out, marked failed for the next run and named in ``plan.notes``."""
+def _chunk(plan: Sweep, labels: list[str], attrs: bool) -> xr.Dataset | None:
+    """The flat Dataset of the condition files of ``labels`` that pass their checks (None if
+    none does), with the sweep's attributes if ``attrs``; each one that fails is left out,
+    marked failed for the next run and named in ``plan.notes``."""
     store = plan.store
     assert store is not None
-    parts = []
+    good: dict[str, bytes] = {}
+
+    def note(label: str) -> None:
+        plan.notes.append(f"{label}: {store.problems[label]}; left out, rerun to recompute it")
+
     for label in labels:
         try:
-            parts.append(store.load(label))
+            good[label] = store.load_bytes(label)
         except StoreError:
-            plan.notes.append(f"{label}: {store.problems[label]}; left out, rerun to recompute it")
-    return parts
+            note(label)
+
+    def one_by_one() -> list[xr.Dataset]:
+        parts = []
+        for label, data in good.items():
+            try:
+                parts.append(store.load(label, data))
+            except StoreError:
+                note(label)
+        return parts
+
+    if not good:
+        return None
+    flat = combine_raw(list(good.values()), one_by_one)
+    if "condition" not in flat.dims:
+        return None
+    engine = str(flat.attrs.get("engine", ""))
+    flat.attrs = plan.flat_attrs(engine) if attrs else {}
+    return flat
 
 
 def write_streamed(plan: Sweep, *, chunk: int = CHUNK) -> dict[str, Path]:
@@ -133,11 +156,9 @@ def write_streamed(plan: Sweep, *, chunk: int = CHUNK) -> dict[str, Path]:
     paths = {"netcdf": root / FLAT_NETCDF, "csv": root / FLAT_CSV}
     labels = store.done_labels()
     if len(labels) <= chunk:  # one chunk: in memory anyway, so written as bytes
-        parts = _checked(plan, labels)
-        if not parts:
+        flat = _chunk(plan, labels, True)
+        if flat is None:
             plan.nothing_measured()
-        engine = str(parts[0].attrs.get("engine", ""))
-        flat = combine(parts, attrs=plan.flat_attrs(engine))
         flat.attrs["failed"] = failures_attr(plan.errors())
         return write_sweep_outputs(flat, root)
     _room_for(plan, paths["netcdf"])
@@ -146,12 +167,9 @@ def write_streamed(plan: Sweep, *, chunk: int = CHUNK) -> dict[str, Path]:
     with staged(paths["netcdf"]) as nc, staged(paths["csv"]) as csv_path:
         with open(csv_path, "w", newline="", encoding="utf-8") as text:
             for i in range(0, len(labels), chunk):
-                parts = _checked(plan, labels[i : i + chunk])
-                if not parts:
+                flat = _chunk(plan, labels[i : i + chunk], first is None)
+                if flat is None:
                     continue
-                engine = str(parts[0].attrs.get("engine", ""))
-                flat = combine(parts, attrs=plan.flat_attrs(engine) if first is None else {})
-                del parts
                 columns = flat_columns(flat)
                 opening = first is None
                 if first is None:

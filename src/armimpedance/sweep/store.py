@@ -22,23 +22,21 @@ import contextlib
 import hashlib
 import os
 from collections.abc import Iterator
-from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import xarray as xr
 
 from armimpedance.config import Config, config_to_toml
 from armimpedance.errors import ConfigError, StoreError
 from armimpedance.report.atomic import remove_stale, write_bytes
-from armimpedance.report.checksums import sha256
 from armimpedance.sweep.condition_file import (
     CONDITION_ENGINE,
     MAX_CONDITION_BYTES,
-    check_condition_bytes,
+    checked_bytes,
     condition_bytes,
-    read_condition,
+    parse_condition,
 )
 from armimpedance.sweep.conditions import Condition
 from armimpedance.sweep.journal import Journal
@@ -62,6 +60,7 @@ from armimpedance.sweep.manifest import (
 )
 from armimpedance.sweep.manifest import differences as _differences
 from armimpedance.sweep.manifest import relative as _relative
+from armimpedance.sweep.verify import Seen, verify_file
 
 __all__ = [
     "COMPACT_FRACTION",
@@ -95,15 +94,6 @@ def _validated_manifest(path: Path) -> dict[str, Any]:
     return validated_manifest(path, MAX_MANIFEST_BYTES)
 
 
-@dataclass(frozen=True)
-class _Seen:
-    """A file found sound: the stat it had (re-hashed only if that changes)."""
-
-    size: int
-    mtime_ns: int
-    inode: int
-
-
 # ---------------------------------------------------------------------- the store
 class SweepStore:
     """A sweep directory opened for one configuration (see the module docstring).
@@ -128,7 +118,7 @@ class SweepStore:
         self.files = files or ConditionFiles(path=str(root))
         #: Conditions whose stored file was found truncated, changed or missing: the reason.
         self.problems: dict[str, str] = {}
-        self._seen: dict[str, _Seen] = {}
+        self._seen: dict[str, Seen] = {}
         self._lines: dict[str, tuple[dict[str, Any], str]] = {}  # the manifest's, encoded
         self.journal = Journal(root / JOURNAL)
         self._lock: DirectoryLock | None = None
@@ -277,30 +267,7 @@ class SweepStore:
     def verify(self, label: str) -> str:
         """ "" if the finished file of ``label`` is the one recorded, else what is wrong."""
         entry = self.manifest["conditions"][label]
-        if not self.files.local:  # an object store: its bytes are read and checked
-            data = self.files.read(_relative(label), MAX_CONDITION_BYTES)
-            if data is None:
-                return "its file is missing"
-            return check_condition_bytes(data, entry, parse=False)
-        path = self.files.local_path(_relative(label))
-        try:
-            st = path.lstat()
-        except FileNotFoundError:
-            return "its file is missing"
-        if not path.is_file() or path.is_symlink():
-            return "its file is not a regular file (a link or a directory)"
-        if entry.get("bytes") is not None and st.st_size != entry["bytes"]:
-            return f"its file has {st.st_size} bytes, not the {entry['bytes']} written (truncated?)"
-        seen = _Seen(st.st_size, st.st_mtime_ns, st.st_ino)
-        if self._seen.get(label) == seen:
-            return ""
-        digest = sha256(path)
-        if entry.get("sha256") is None:  # a store from before checksums: adopted as it is
-            entry["sha256"] = digest
-        elif digest != entry["sha256"]:
-            return "its file changed after it was written (SHA-256 differs)"
-        self._seen[label] = seen
-        return ""
+        return verify_file(self.files, _relative(label), entry, self._seen, label)
 
     def counts(self) -> dict[str, int]:
         """Number of conditions per status."""
@@ -390,20 +357,33 @@ class SweepStore:
         self.journal.replay(self.manifest["conditions"], _read_json_bytes)
 
     # ------------------------------------------------------------------ reading
-    def load(self, label: str) -> xr.Dataset:
-        """The stored Dataset of a finished condition, fully in memory, read from bytes whose
-        size and SHA-256 were checked. Raises :class:`StoreError` if they are not the ones
-        recorded (the condition is then marked for recomputation, :attr:`problems`)."""
-        entry = self.manifest["conditions"][label]
-        ds, problem = read_condition(self.files, _relative(label), entry)
-        if ds is not None:
-            return ds
+    def load(self, label: str, data: bytes | None = None) -> xr.Dataset:
+        """The stored Dataset of a finished condition, fully in memory, parsed from ``data``
+        (bytes of :meth:`load_bytes`) or from the file read and checked here. Raises
+        :class:`StoreError` if they are not the ones recorded or do not parse (the condition
+        is then marked for recomputation, :attr:`problems`)."""
+        ds, problem = parse_condition(self.load_bytes(label) if data is None else data)
+        if ds is None:
+            self._reject(label, problem)
+        return ds
+
+    def load_bytes(self, label: str) -> bytes:
+        """The bytes of a finished condition's file, checked (size, SHA-256, NetCDF-3), else
+        :class:`StoreError` as :meth:`load`."""
+        data, problem = checked_bytes(
+            self.files, _relative(label), self.manifest["conditions"][label]
+        )
+        if data is None:
+            self._reject(label, problem)
+        return data
+
+    def _reject(self, label: str, problem: str) -> NoReturn:
         self.problems[label] = problem
         fields = {"status": "failed", "error": f"{problem}; rerun to recompute it"}
         if self._lock is not None and self._lock.held:
             self._set(label, **fields)
         else:  # a reader without the lock changes nothing on disk
-            entry.update(fields)
+            self.manifest["conditions"][label].update(fields)
         raise StoreError(f"condition {label}: {problem}")
 
     def done_labels(self) -> list[str]:
