@@ -110,7 +110,20 @@ def run_one(address: str, n: int, mode: str, out: Path, scheduler_pid: int) -> N
         idle_wall = time.perf_counter() - w0
         idle = ((_cpu(me) - i0) / idle_wall, (_cpu(sched) - j0) / idle_wall)
         cpu0, io0, s0, t0 = me.cpu_times(), me.io_counters(), sched.cpu_times(), time.perf_counter()
-        plan.run(task=fake_task, combine=False)
+        profile = os.environ.get("BENCH_SCALE_PROFILE")
+        if profile:  # --profile: the client's cProfile of the run, beside the scheduler's
+            import cProfile
+
+            name = f"{n}-{os.environ['BENCH_SCALE_PER_TASK']}"
+            prof, loop = cProfile.Profile(), cProfile.Profile()  # main thread, dask's IO loop
+            plan._client.loop.add_callback(loop.enable)
+            prof.runcall(plan.run, task=fake_task, combine=False)
+            plan._client.loop.add_callback(loop.disable)
+            time.sleep(0.5)
+            prof.dump_stats(Path(profile) / f"client-{name}.prof")
+            loop.dump_stats(Path(profile) / f"client-loop-{name}.prof")
+        else:
+            plan.run(task=fake_task, combine=False)
         wall = time.perf_counter() - t0
         cpu1, io1, s1 = me.cpu_times(), me.io_counters(), sched.cpu_times()
         counts = plan.store.counts() if plan.store else {}
@@ -172,9 +185,12 @@ def _template(path: Path) -> None:
 def _start_cluster(tmp: Path, env: dict[str, str], workers: int) -> tuple[list, str, int]:
     sfile = tmp / "scheduler.json"
     common = ["--no-dashboard", "--host", "127.0.0.1"]
+    profile = env.get("BENCH_SCALE_PROFILE")
+    prof = ["-m", "cProfile", "-o", str(Path(profile) / "scheduler.prof")] if profile else []
     sched = subprocess.Popen(
         [
             sys.executable,
+            *prof,
             "-m",
             "distributed.cli.dask_scheduler",
             "--port",
@@ -236,6 +252,10 @@ def main() -> None:
         "--per-task", type=int, nargs="*", default=[1, 25], help="conditions per task to compare"
     )
     ap.add_argument("--quick", action="store_true", help="smoke run: 40 conditions")
+    ap.add_argument(
+        "--profile", type=Path, default=None, help="write cProfile stats of the client and "
+        "the scheduler into DIR (their CPU times are then not the design's)",
+    )  # fmt: skip
     ap.add_argument("--one", nargs=4, metavar=("ADDRESS", "N", "MODE", "OUT"))
     ap.add_argument("--scheduler-pid", type=int, default=0)
     ap.add_argument("--combine", nargs=3, metavar=("N", "MODE", "OUT"))
@@ -255,6 +275,9 @@ def main() -> None:
     env["BENCH_SCALE_TEMPLATE"] = str(tmp / "template.nc")
     env["BENCH_SCALE_IDLE"] = "1" if args.quick else str(IDLE_S)
     env["DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION"] = "1.0"
+    if args.profile:
+        args.profile.mkdir(parents=True, exist_ok=True)
+        env["BENCH_SCALE_PROFILE"] = str(args.profile.absolute())
     os.environ.update(env)
     procs: list = []
     try:

@@ -34,6 +34,7 @@ from armimpedance.config_cluster import ClusterSection
 from armimpedance.errors import ComputationError, ConfigError, StoreError
 from armimpedance.report.writable import check_output_dir
 from armimpedance.sweep.applied import check_engine
+from armimpedance.sweep.batched import Outcomes
 from armimpedance.sweep.cluster import batch_cluster, local_cluster
 from armimpedance.sweep.combine import combine, failures_attr, to_axes
 from armimpedance.sweep.conditions import Condition, sweep_conditions
@@ -276,7 +277,7 @@ class Sweep:
         try:
             if fut.status == "finished":
                 got = fut.result() if result is None else result
-                outcomes = got if isinstance(got, list) else [got]
+                outcomes = got.items if isinstance(got, Outcomes) else [got]
                 labels = [c.label for c in conds]
                 if [getattr(o, "label", None) for o in outcomes] == labels:
                     return [(o.label, self._record_one(o)) for o in outcomes]

@@ -52,9 +52,11 @@ def submit_conditions(
             n = len(groups)
             futs = client.map(run_batch, [fn] * n, groups, [shared] * n, [retries] * n,
                               key=[f"{prefix}-{g[0].label}+{len(g)}" for g in groups],
-                              retries=retries)  # fmt: skip
+                              retries=retries, pure=False)  # fmt: skip
             return dict(zip(futs, groups, strict=True))
-        futs = client.map(fn, todo, [shared] * len(keys), key=keys, retries=retries)
+        # pure=False: the keys are given, so dask need not hash every condition for a token
+        # (0.09 ms of the client's CPU per condition)
+        futs = client.map(fn, todo, [shared] * len(keys), key=keys, retries=retries, pure=False)
         return {f: [c] for f, c in zip(futs, todo, strict=True)}
     n_trials = cfg.protocol.n_directions + 1
     return {
