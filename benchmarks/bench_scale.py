@@ -293,6 +293,13 @@ def main() -> None:
             f"{'sched ms/c':>10} {'net':>6} {'client B/c':>10} {'client MiB':>10} "
             f"{'comb s':>6} {'comb MiB':>8} {'cores fed':>9}"
         )
+        # The scheduler unpickles each graph, so it imports armimpedance (and NumPy, SciPy,
+        # xarray) with the first: a cost once per scheduler, not per condition, paid here.
+        env["BENCH_SCALE_PER_TASK"] = "1"
+        warm = ["--one", address, "20", "workers", str(tmp / "warm"), "--scheduler-pid", str(spid)]
+        w = _child(*warm, env=env)
+        print(f"warm-up (20 conditions; the scheduler imports armimpedance): scheduler "
+              f"{float(w['scheduler_cpu']):.2f} s CPU")  # type: ignore[arg-type]  # fmt: skip
         print(head)
         runs: dict[tuple[int, str, int], Path] = {}
         for n, k, mode in itertools.product(sizes, per_tasks, args.modes):

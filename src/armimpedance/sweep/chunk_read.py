@@ -15,6 +15,7 @@ chunk is then read file by file as before, which gives the same result or the sa
 from __future__ import annotations
 
 import io
+import pickle
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -44,7 +45,10 @@ def raw_condition(data: bytes) -> dict[str, Any]:
             values = np.asarray(var.data)
             native = values.astype(values.dtype.newbyteorder("="), copy=True)
             variables[name] = (tuple(var.dimensions), native, attrs)
-        return {"attrs": {k: _text(v) for k, v in f._attributes.items()}, "variables": variables}
+        # types and attributes in one string: files whose strings are equal agree on them
+        meta = pickle.dumps([(n, v[1].dtype.str, v[2]) for n, v in variables.items()])
+        attrs = {k: _text(v) for k, v in f._attributes.items()}
+        return {"attrs": attrs, "variables": variables, "meta": meta}
 
 
 def _same_value(x: Any, y: Any) -> bool:
@@ -65,10 +69,13 @@ def _stacked(raws: Sequence[dict[str, Any]]) -> xr.Dataset:
     first = raws[0]["variables"]
     if any(raw["variables"].keys() != first.keys() for raw in raws):
         raise _Mismatch("variables")
+    same_meta = all(raw["meta"] == raws[0]["meta"] for raw in raws)
     out: dict[str, xr.Variable] = {}
     for name, (dims, values, attrs) in first.items():
         parts = [raw["variables"][name] for raw in raws]
-        if any(p[1].dtype != values.dtype or not _same_attrs(p[2], attrs) for p in parts):
+        if not same_meta and any(
+            p[1].dtype != values.dtype or not _same_attrs(p[2], attrs) for p in parts
+        ):
             raise _Mismatch(name)
         if not (dims and dims[0] == "condition"):  # the same in every file (concat "minimal")
             if any(p[0] != dims or not np.array_equal(p[1], values) for p in parts):
