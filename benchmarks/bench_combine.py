@@ -9,6 +9,7 @@ the journal as the client records them), then combines it in a fresh process
 ``sweep/chunk_read.py``), for comparison. ``--store DIR`` keeps the store there and reuses it.
 
     python benchmarks/bench_combine.py [--sizes 10000] [--store DIR] [--jobs 2] [--one-by-one]
+        [--quick]
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import json
 import multiprocessing
 import os
 import resource
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -101,18 +103,43 @@ def combine_one(n: int, root: Path, one_by_one: bool) -> None:
     )
 
 
+def _same(root: Path) -> bool:
+    import xarray as xr
+
+    with (
+        xr.open_dataset(root / "sweep.nc", engine="h5netcdf") as a,
+        xr.open_dataset(root / "one-by-one-sweep.nc", engine="h5netcdf") as b,
+    ):
+        same = a.load().identical(b.load())
+    csv = (root / "sweep.csv").read_bytes() == (root / "one-by-one-sweep.csv").read_bytes()
+    if not (same and csv):
+        raise SystemExit(f"the stacked combine differs from the one-by-one: nc {same}, csv {csv}")
+    return True
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", type=int, nargs="*", default=[10000])
     ap.add_argument("--store", type=Path, default=None, help="keep the stores under DIR")
     ap.add_argument("--jobs", type=int, default=2, help="processes writing the store")
     ap.add_argument("--one-by-one", action="store_true", help="also the file-by-file path")
+    ap.add_argument("--quick", action="store_true", help="smoke run: 600 conditions, both paths")
     ap.add_argument("--combine", nargs=3, metavar=("N", "DIR", "ONE_BY_ONE"))
     args = ap.parse_args()
+    if args.quick:  # two chunks, so that the streamed path runs
+        args.sizes, args.one_by_one = [600], True
     if args.combine:
         combine_one(int(args.combine[0]), Path(args.combine[1]), args.combine[2] == "1")
         return
     base = args.store or Path(tempfile.mkdtemp(prefix="bench_combine-"))
+    try:
+        _run(args, base)
+    finally:
+        if args.store is None:
+            shutil.rmtree(base, ignore_errors=True)
+
+
+def _run(args: argparse.Namespace, base: Path) -> None:
     base.mkdir(parents=True, exist_ok=True)
     template = base / "template.nc"
     if not template.exists():
@@ -140,6 +167,12 @@ def main() -> None:
                 f"{r['cpu'] / n * 1e3:6.2f} {r['rss']:6.0f}",
                 flush=True,
             )
+            if one:  # kept to compare with the stacked path's
+                for name in ("sweep.nc", "sweep.csv"):
+                    shutil.copyfile(root / name, root / f"one-by-one-{name}")
+        if args.one_by_one:
+            same = _same(root)
+            print(f"{n:7d} both paths: sweep.nc identical Datasets, sweep.csv equal: {same}")
     print(
         "wall/CPU s: the combine process (store opened and locked, every file checked, "
         "sweep.nc and sweep.csv written); ms/c: its CPU per condition; MiB: its peak RSS"

@@ -26,6 +26,7 @@ TIMEOUT_S = 300  # per benchmark; the slowest quick mode takes ≈ 30 s on a loa
 QUICK = {
     "bench_calibration.py": ["--quick"],
     "bench_cmc.py": ["--quick"],
+    "bench_combine.py": ["--quick"],
     "bench_convergence.py": ["--quick"],
     "bench_engine_differences.py": ["--quick"],  # MyoArm only without a MoBL-ARMS file
     "bench_engines.py": ["--quick"],
