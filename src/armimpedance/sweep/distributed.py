@@ -46,10 +46,7 @@ from armimpedance.sweep.reach import CANCELLED, WorkerWatch, close_client, conne
 from armimpedance.sweep.runner import default_workers
 from armimpedance.sweep.store import CONDITIONS_DIR, CONFIG, MANIFEST, SweepStore, sweep_id
 from armimpedance.sweep.submission import Task, gathered, submit_conditions
-from armimpedance.sweep.task import (
-    ConditionOutcome,
-    run_condition,
-)
+from armimpedance.sweep.task import ConditionOutcome, run_condition
 
 #: Files written beside the store when a sweep ends (:mod:`armimpedance.sweep.outputs`).
 FLAT_NETCDF = "sweep.nc"
