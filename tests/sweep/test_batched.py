@@ -92,3 +92,19 @@ def test_the_client_does_not_hash_every_condition_to_submit_them() -> None:
         futs = submit_conditions(Client(), "p", conds, cfg, lambda c, k: None, None)
         assert sum(len(g) for g in futs.values()) == len(conds)
     assert [kw.get("pure") for kw in seen] == [False, False]
+
+
+def test_a_condition_file_made_on_a_worker_sends_the_scheduler_nothing(cluster: str) -> None:
+    """xarray's writer asked dask for its scheduler, which on a worker logged a
+    "worker-get-client" event on the scheduler for every condition file made there."""
+    from dask.distributed import Client
+    from tests.sweep.fake_conditions import template
+
+    from armimpedance.sweep.condition_file import condition_bytes
+
+    with Client(cluster, set_as_default=False) as client:
+        before = len(client.get_events("worker-get-client"))
+        ds = template()
+        made = client.gather(client.map(condition_bytes, [ds] * 4, pure=False))
+        assert len(client.get_events("worker-get-client")) == before
+    assert made == [condition_bytes(ds)] * 4  # the same bits as on the client

@@ -24,7 +24,13 @@ _NETCDF3 = (b"CDF\x01", b"CDF\x02")
 def condition_bytes(ds: xr.Dataset) -> bytes:
     """The condition file of ``ds``: NetCDF-3 bytes (the same bits wherever they are made:
     the client, or the worker that measured it)."""
-    return bytes(ds.to_netcdf(engine=CONDITION_ENGINE))
+    import dask
+
+    # xarray asks dask for its scheduler; on a dask worker the default answer is the worker's
+    # client, which sends the scheduler a "worker-get-client" event each time: one message
+    # per condition to the scheduler, for data that is in memory anyway.
+    with dask.config.set(scheduler="synchronous"):
+        return bytes(ds.to_netcdf(engine=CONDITION_ENGINE))
 
 
 def check_condition_bytes(data: bytes, entry: dict[str, Any], *, parse: bool = True) -> str:
