@@ -86,13 +86,23 @@ def _benchmark(name: str, *args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
-@pytest.mark.parametrize("name", sorted(QUICK))
-def test_benchmark_runs(name: str) -> None:
+#: the sweep benchmarks, run by tests/test_benchmarks_sweep.py: a second file, so that CI's
+#: two workers (``--dist loadfile``) share the ≈ 5 min of quick modes
+SWEEP = ("bench_combine.py", "bench_scale.py", "bench_sweep.py")
+
+
+def check_runs(name: str) -> None:
+    """``name``'s quick mode exits 0 without a traceback."""
     proc = _benchmark(name, *QUICK[name])
     output = proc.stdout + proc.stderr
     tail = "\n".join(output.splitlines()[-30:])
     assert proc.returncode == 0, f"{name} exited {proc.returncode}:\n{tail}"
     assert "Traceback (most recent call last)" not in output, f"{name} printed a traceback:\n{tail}"
+
+
+@pytest.mark.parametrize("name", [n for n in sorted(QUICK) if n not in SWEEP])
+def test_benchmark_runs(name: str) -> None:
+    check_runs(name)
 
 
 def test_bench_opensim_refuses_a_missing_model_file(tmp_path: Path) -> None:
