@@ -8,9 +8,9 @@ exactly by the bare arm) and fits each length by least squares; :func:`apply_pat
 polynomials to OpenSim as ``FunctionBasedPath`` s (``MultivariatePolynomialFunction``), whose
 moment arms and lengthening speeds are the polynomial's derivatives. A path whose error on
 held-out samples exceeds ``tolerance`` (wrapping that switches on or off inside the span) keeps
-its geometry. The statics and the reference linearisation keep the wrapped paths, so
-fit-vs-reference includes the approximation; docs/opensim.md has it measured against the
-wrapped trials.
+its geometry. The plant gives the fitted paths to the statics and the reference linearisation
+as well as to the trials, so the reference stays the linearisation of the system simulated;
+docs/opensim.md has them measured against the wrapped paths.
 """
 
 from __future__ import annotations
@@ -127,11 +127,8 @@ def fit_paths(
     eye = np.eye(n) * h
     slopes = np.stack([(lengths(u + e) - lengths(u - e)) / (2 * h) for e in eye], axis=1)
     depends = np.abs(slopes) > MOMENT_ARM_THRESHOLD
-    box = [
-        qmc.LatinHypercube(d=n, seed=seed + k).random(m) * 2 - 1
-        for k, m in ((0, samples), (1, held_out))
-    ]
-    z_fit, z_test = box
+    z_fit = qmc.LatinHypercube(d=n, seed=seed).random(samples) * 2 - 1
+    z_test = qmc.LatinHypercube(d=n, seed=seed + 1).random(held_out) * 2 - 1
     l_fit = np.array([lengths(u + span * z) for z in z_fit])
     l_test = np.array([lengths(u + span * z) for z in z_test])
     arm.set(u)
